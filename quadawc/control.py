@@ -60,7 +60,7 @@ def differentiator_gain(time_constant: float, step: float) -> float:
     return -math.expm1(-step / time_constant) / step
 
 
-@jit
+@inline_jit
 def filtered_derivative(signal, memory, gain, step, out):
     """Filtered derivative of a vector signal, one control step (see the module docstring).
 
@@ -110,7 +110,7 @@ def desired_attitude_trig(acceleration_x, acceleration_y, vertical_term, sp, cp,
     return out
 
 
-@jit
+@inline_jit
 def desired_body_rate(q_matrix, gamma, gamma_d, gamma_d_dot, k_gamma, out):
     """Desired body rate omega_d = Q (Gamma_d' - K_Gamma e_Gamma), eq. (33), in rad/s.
 
@@ -129,7 +129,7 @@ def desired_body_rate(q_matrix, gamma, gamma_d, gamma_d_dot, k_gamma, out):
     return out
 
 
-@jit
+@inline_jit
 def attitude_control(omega, omega_d, omega_d_dot, vehicle, k_omega, tau_beta, tau_c):
     """Nominal attitude control torques of eq. (11), in N m.
 
@@ -150,7 +150,7 @@ def attitude_control(omega, omega_d, omega_d_dot, vehicle, k_omega, tau_beta, ta
     return tau_c
 
 
-@jit
+@inline_jit
 def thrust_control(tilt, w, w_d, w_d_dot, vehicle, k_w):
     """Nominal thrust of eq. (12), in N: returns (T_beta, T_c).
 

@@ -34,6 +34,7 @@ __all__ = [
     "euler_rate_matrix_trig",
     "euler_rates",
     "wrench_derivative",
+    "wrench_derivative_trig",
     "derivative",
 ]
 
@@ -119,12 +120,20 @@ def wrench_derivative(state, wrench, force, vehicle, out):
     -------
     out : ndarray
     """
-    m = vehicle.mass
     phi, theta, psi = state[6], state[7], state[8]
+    return wrench_derivative_trig(state, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta),
+                                  math.sin(psi), math.cos(psi), wrench, force, vehicle, out)
+
+
+@inline_jit
+def wrench_derivative_trig(state, sf, cf, st, ct, sp, cp, wrench, force, vehicle, out):
+    """:func:`wrench_derivative` given the sines and cosines of the state's phi, theta, psi.
+
+    The integrator knows them without calling ``sin`` and ``cos`` at every stage
+    (:func:`quadawc.integrate.rk4_step`); the equations are here, once.
+    """
+    m = vehicle.mass
     w1, w2, w3 = state[9], state[10], state[11]
-    sf, cf = math.sin(phi), math.cos(phi)
-    st, ct = math.sin(theta), math.cos(theta)
-    sp, cp = math.sin(psi), math.cos(psi)
     thrust = wrench[0]
     # Translational dynamics, eq. (5), plus the external force.
     out[0] = state[3]

@@ -143,7 +143,7 @@ def repulsive_velocity(points, n_points, position, rotation, guidance, out):
     return n_inside
 
 
-@jit
+@inline_jit
 def attractive_velocity(position, destination, guidance, out):
     """Attractive velocity command in I (m/s), eq. (56).
 
@@ -202,7 +202,7 @@ def filter_discretisation(poles: tuple[float, ...], step: float) -> tuple[np.nda
     return phi, gamma
 
 
-@jit
+@inline_jit
 def filter_step(filter_state, command, guidance, scratch):
     """Advance the three axes' filters (58) by one control step, in place.
 

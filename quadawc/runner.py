@@ -80,13 +80,19 @@ def run_batch_kernel(initial, destination, vehicle, k_omega, k_a, gain_scalars, 
                      guidance_scalars,
                      filter_transition, filter_input, directions, direction_offsets, world, world_offsets, wind,
                      wind_offsets, wind_series, wind_series_offsets, settings, log_offsets, logs, metrics):
-    """Fly every row of the stacked inputs in parallel (see :func:`pack_batch`)."""
+    """Fly every row of the stacked inputs in parallel (see :func:`pack_batch`).
+
+    Each flight gets private copies of its rows: a view shares its parent's reference
+    count, and the kernel's calls would otherwise increment and decrement that one count
+    from every thread at every step (a cache line bouncing between cores).
+    """
     for i in numba.prange(initial.shape[0]):
         g = gain_scalars[i]
-        gains = ControlParams(k_omega[i], k_a[i], g[0], g[1], k_gamma[i], g[2], g[3], g[4], dynamic_rates[i])
+        gains = ControlParams(k_omega[i].copy(), k_a[i].copy(), g[0], g[1], k_gamma[i].copy(), g[2], g[3], g[4],
+                              dynamic_rates[i].copy())
         q = guidance_scalars[i]
-        guidance = GuidanceParams(q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], filter_transition[i],
-                                  filter_input[i])
+        guidance = GuidanceParams(q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], filter_transition[i].copy(),
+                                  filter_input[i].copy())
         s = settings[i]
         run_settings = SimulationParams(s[0], int(s[1]), int(s[2]), int(s[3]), int(s[4]), s[5], int(s[6]),
                                         s[7] != 0.0, int(s[8]), int(s[9]), s[10], s[11], int(s[12]))
@@ -94,7 +100,8 @@ def run_batch_kernel(initial, destination, vehicle, k_omega, k_a, gain_scalars, 
             initial[i], destination[i], vehicle_from_row(vehicle[i]), gains, guidance,
             directions[direction_offsets[i]:direction_offsets[i + 1]],
             world[world_offsets[i]:world_offsets[i + 1]], wind[wind_offsets[i]:wind_offsets[i + 1]],
-            wind_series[wind_series_offsets[i]:wind_series_offsets[i + 1]], run_settings, logs[log_offsets[i]:log_offsets[i + 1]], metrics[i],
+            wind_series[wind_series_offsets[i]:wind_series_offsets[i + 1]], run_settings,
+            logs[log_offsets[i]:log_offsets[i + 1]], metrics[i],
         )
 
 

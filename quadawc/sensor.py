@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import jit
-from .world import ray_distance
+from .world import cast_rays as _cast_rays, signed_distance
 
 __all__ = ["Sensor", "ray_directions", "scan", "normal_sample"]
 
@@ -134,23 +134,38 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
     rng : ndarray of int64, shape (1,)
         Noise generator state, advanced in place.
     out : ndarray, shape (n_rays, 3)
-        Receives the points in B in its first rows.
+        Receives the points in B in its first rows, in the order of ``directions``.
 
     Returns
     -------
     n_points : int
+
+    Notes
+    -----
+    The same ray tests as :func:`quadawc.world.ray_distance`, in the other loop order:
+    for each obstacle, one loop over all rays with a single kind of test, which the
+    compiler turns into SIMD code. An obstacle whose nearest point is out of range is
+    skipped: no ray could hit it within range.
     """
-    n_points = 0
+    n_rays = directions.shape[0]
     if world.shape[0] == 0:
         return 0
     o0, o1, o2 = position[0], position[1], position[2]
-    for ray in range(directions.shape[0]):
-        # Direction in I: O' d_B.
+    # Directions in I, O' d_B, one row per component (contiguous for SIMD).
+    e = np.empty((3, n_rays))
+    for ray in range(n_rays):
         d0, d1, d2 = directions[ray, 0], directions[ray, 1], directions[ray, 2]
-        e0 = rotation[0, 0] * d0 + rotation[1, 0] * d1 + rotation[2, 0] * d2
-        e1 = rotation[0, 1] * d0 + rotation[1, 1] * d1 + rotation[2, 1] * d2
-        e2 = rotation[0, 2] * d0 + rotation[1, 2] * d1 + rotation[2, 2] * d2
-        distance = ray_distance(o0, o1, o2, e0, e1, e2, world)
+        e[0, ray] = rotation[0, 0] * d0 + rotation[1, 0] * d1 + rotation[2, 0] * d2
+        e[1, ray] = rotation[0, 1] * d0 + rotation[1, 1] * d1 + rotation[2, 1] * d2
+        e[2, ray] = rotation[0, 2] * d0 + rotation[1, 2] * d1 + rotation[2, 2] * d2
+    best = np.full(n_rays, math.inf)
+    for row in range(world.shape[0]):
+        if signed_distance(o0, o1, o2, world, row) > max_range:
+            continue
+        _cast_rays(o0, o1, o2, e, world, row, best)
+    n_points = 0
+    for ray in range(n_rays):
+        distance = best[ray]
         if distance <= max_range:
             if noise_std > 0.0:
                 distance = max(0.0, distance + noise_std * normal_sample(rng))

@@ -526,7 +526,7 @@ def component_force(time, table, row, series, out):
     out[2] += scale * table[row, 3]
 
 
-@jit
+@inline_jit
 def wind_force(time, table, series, out):
     """Total wind force at ``time`` (s), in I (N), from the kernel's wind table and samples."""
     out[0] = 0.0

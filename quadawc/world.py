@@ -26,6 +26,7 @@ __all__ = [
     "Obstacle",
     "encode_world",
     "ray_distance",
+    "cast_rays",
     "signed_distance",
     "world_clearance",
 ]
@@ -133,16 +134,17 @@ def _ray_sphere(o0, o1, o2, d0, d1, d2, c0, c1, c2, radius):
 
 @inline_jit
 def _slab(o, d, h, t_near, t_far):
-    """Clip the ray's interval [t_near, t_far] to one slab -h <= o + t d <= h (box axis)."""
-    if d == 0.0:
-        if o < -h or o > h:
-            return 1.0, 0.0  # empty
-        return t_near, t_far
-    t1 = (-h - o) / d
-    t2 = (h - o) / d
-    if t1 > t2:
-        t1, t2 = t2, t1
-    return max(t_near, t1), min(t_far, t2)
+    """Clip the ray's interval [t_near, t_far] to one slab -h <= o + t d <= h (box axis).
+
+    Written with selects, not branches, so that a loop over rays compiles to SIMD code.
+    """
+    inverse = 1.0 / d  # one division instead of two: divisions bound the SIMD loop
+    t1 = (-h - o) * inverse
+    t2 = (h - o) * inverse
+    inside = -h <= o <= h
+    lower = min(t1, t2) if d != 0.0 else (-math.inf if inside else math.inf)
+    upper = max(t1, t2) if d != 0.0 else (math.inf if inside else -math.inf)
+    return max(t_near, lower), min(t_far, upper)
 
 
 @inline_jit
@@ -150,39 +152,30 @@ def _ray_box(o0, o1, o2, d0, d1, d2, c0, c1, c2, h0, h1, h2):
     t_near, t_far = _slab(o0 - c0, d0, h0, 0.0, math.inf)
     t_near, t_far = _slab(o1 - c1, d1, h1, t_near, t_far)
     t_near, t_far = _slab(o2 - c2, d2, h2, t_near, t_far)
-    if t_near > t_far:
-        return _NO_HIT
-    return t_near
+    return t_near if t_near <= t_far else _NO_HIT
 
 
 @inline_jit
 def _cap(o0, o1, o2, d0, d1, d2, radius, plane):
     """Distance along the ray to the disc of ``radius`` at z = ``plane`` (origin relative to the axis)."""
     t = (plane - o2) / d2
-    if t < 0.0:
-        return _NO_HIT
     x, y = o0 + t * d0, o1 + t * d1
-    return t if x * x + y * y <= radius * radius else _NO_HIT
+    return t if t >= 0.0 and x * x + y * y <= radius * radius else _NO_HIT
 
 
 @inline_jit
 def _ray_cylinder(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
-    best = _NO_HIT
     m0, m1 = o0 - c0, o1 - c1
     a = d0 * d0 + d1 * d1
-    if a > 0.0:
-        b = m0 * d0 + m1 * d1
-        c = m0 * m0 + m1 * m1 - radius * radius
-        disc = b * b - a * c
-        if disc >= 0.0:
-            root = math.sqrt(disc)
-            t = (-b - root) / a
-            if t < 0.0:
-                t = (-b + root) / a
-            if t >= 0.0:
-                z = o2 + t * d2
-                if z_min <= z <= z_max:
-                    best = t
+    b = m0 * d0 + m1 * d1
+    c = m0 * m0 + m1 * m1 - radius * radius
+    disc = b * b - a * c
+    root = math.sqrt(max(disc, 0.0))
+    inverse = 1.0 / a  # one division instead of two: divisions bound the SIMD loop
+    t = (-b - root) * inverse
+    t = t if t >= 0.0 else (-b + root) * inverse
+    z = o2 + t * d2
+    best = t if a > 0.0 and disc >= 0.0 and t >= 0.0 and z_min <= z <= z_max else _NO_HIT
     # A ray that starts within the slab z_min <= z <= z_max and outside the cylinder meets
     # the side before it could meet a cap from inside: the caps matter only from outside the slab.
     if d2 != 0.0 and (o2 < z_min or o2 > z_max):
@@ -214,6 +207,35 @@ def ray_distance(o0, o1, o2, d0, d1, d2, world):
 
 
 @inline_jit
+def cast_rays(o0, o1, o2, directions, world, row, best):
+    """Lower ``best[ray]`` to the distance along each ray to obstacle ``row``, where it is nearer.
+
+    ``directions`` has shape (3, n_rays): unit directions in I, one row per component;
+    the rays start at (o0, o1, o2) in I. One loop per kind of obstacle, with no call in
+    it, so that it compiles to SIMD code; the tests are those of :func:`ray_distance`.
+    """
+    kind = int(world[row, 0])
+    c0, c1, c2 = world[row, 1], world[row, 2], world[row, 3]
+    s0, s1, s2 = world[row, 4], world[row, 5], world[row, 6]
+    n_rays = directions.shape[1]
+    if kind == SPHERE:
+        for ray in range(n_rays):
+            t = _ray_sphere(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0)
+            best[ray] = min(best[ray], t)
+    elif kind == BOX:
+        for ray in range(n_rays):
+            t = _ray_box(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0, s1,
+                         s2)
+            best[ray] = min(best[ray], t)
+    else:
+        for ray in range(n_rays):
+            t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, s0, s1,
+                              s2)
+            best[ray] = min(best[ray], t)
+    return best
+
+
+@inline_jit
 def signed_distance(x, y, z, world, row):
     """Signed distance (m) from the point (x, y, z) in I to the surface of obstacle ``row``; negative inside."""
     kind = int(world[row, 0])
@@ -232,7 +254,7 @@ def signed_distance(x, y, z, world, row):
     return outside + min(max(radial, axial), 0.0)
 
 
-@jit
+@inline_jit
 def world_clearance(x, y, z, world):
     """Smallest signed distance (m) from (x, y, z) in I to any obstacle; ``inf`` for an empty world."""
     best = math.inf
