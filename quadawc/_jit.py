@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["jit", "inline_jit", "parallel_jit", "CACHE_DIR"]
+__all__ = ["jit", "inline_jit", "CACHE_DIR"]
 
 
 def _cache_dir() -> Path:
@@ -46,8 +46,11 @@ numba.config.CACHE_DIR = str(CACHE_DIR)
 
 
 def jit(function):
-    """Compile ``function`` with Numba (cached on disk), or return it unchanged when JIT is off."""
-    return numba.njit(cache=True, error_model="numpy")(function)
+    """Compile ``function`` with Numba (cached on disk), or return it unchanged when JIT is off.
+
+    Compiled code releases the GIL (``nogil=True``): batches run flights on Python threads.
+    """
+    return numba.njit(cache=True, error_model="numpy", nogil=True)(function)
 
 
 def inline_jit(function):
@@ -56,9 +59,4 @@ def inline_jit(function):
     For the small functions of the hot loop (ray tests, mixer, kinematics): a call
     between compiled functions costs several nanoseconds, as much as the work itself.
     """
-    return numba.njit(cache=True, error_model="numpy", inline="always")(function)
-
-
-def parallel_jit(function):
-    """Like :func:`jit`, with ``parallel=True`` for functions that use ``numba.prange``."""
-    return numba.njit(cache=True, error_model="numpy", parallel=True)(function)
+    return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(function)

@@ -87,8 +87,8 @@ def euler_rate_matrix_trig(sf, cf, st, ct, out):
 @inline_jit
 def _euler_rates_trig(sf, cf, st, ct, omega1, omega2, omega3):
     """Eq. (10) from the sines and cosines of phi and theta: (phi', theta', psi')."""
-    lateral = omega2 * sf + omega3 * cf
-    return omega1 + lateral * st / ct, omega2 * cf - omega3 * sf, lateral / ct
+    lateral = (omega2 * sf + omega3 * cf) / ct
+    return omega1 + lateral * st, omega2 * cf - omega3 * sf, lateral
 
 
 @jit
@@ -132,23 +132,25 @@ def wrench_derivative_trig(state, sf, cf, st, ct, sp, cp, wrench, force, vehicle
     The integrator knows them without calling ``sin`` and ``cos`` at every stage
     (:func:`quadawc.integrate.rk4_step`); the equations are here, once.
     """
-    m = vehicle.mass
     w1, w2, w3 = state[9], state[10], state[11]
     thrust = wrench[0]
+    # Reciprocals, which the compiler takes out of the integration loop: divisions are slow.
+    inv_m = 1.0 / vehicle.mass
+    jx, jy, jz = vehicle.inertia_x, vehicle.inertia_y, vehicle.inertia_z
+    inv_jx, inv_jy, inv_jz = 1.0 / jx, 1.0 / jy, 1.0 / jz
     # Translational dynamics, eq. (5), plus the external force.
     out[0] = state[3]
     out[1] = state[4]
     out[2] = state[5]
-    out[3] = (-thrust * (cf * st * cp + sf * sp) + force[0]) / m
-    out[4] = (-thrust * (cf * st * sp - sf * cp) + force[1]) / m
-    out[5] = vehicle.gravity + (-thrust * cf * ct + force[2]) / m
+    out[3] = (-thrust * (cf * st * cp + sf * sp) + force[0]) * inv_m
+    out[4] = (-thrust * (cf * st * sp - sf * cp) + force[1]) * inv_m
+    out[5] = vehicle.gravity + (-thrust * cf * ct + force[2]) * inv_m
     # Attitude kinematics, eq. (10).
     out[6], out[7], out[8] = _euler_rates_trig(sf, cf, st, ct, w1, w2, w3)
     # Rotational dynamics, eq. (6): J omega' = tau - omega x J omega, J diagonal.
-    jx, jy, jz = vehicle.inertia_x, vehicle.inertia_y, vehicle.inertia_z
-    out[9] = (wrench[1] - (w2 * jz * w3 - w3 * jy * w2)) / jx
-    out[10] = (wrench[2] - (w3 * jx * w1 - w1 * jz * w3)) / jy
-    out[11] = (wrench[3] - (w1 * jy * w2 - w2 * jx * w1)) / jz
+    out[9] = (wrench[1] - (w2 * jz * w3 - w3 * jy * w2)) * inv_jx
+    out[10] = (wrench[2] - (w3 * jx * w1 - w1 * jz * w3)) * inv_jy
+    out[11] = (wrench[3] - (w1 * jy * w2 - w2 * jx * w1)) * inv_jz
     return out
 
 

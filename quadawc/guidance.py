@@ -117,18 +117,29 @@ def repulsive_velocity(points, n_points, position, rotation, guidance, out):
     n_inside = 0
     inv_ao, inv_bo, inv_co = 1.0 / guidance.outer_a, 1.0 / guidance.outer_b, 1.0 / guidance.outer_c
     inv_ai, inv_bi, inv_ci = 1.0 / guidance.inner_a, 1.0 / guidance.inner_b, 1.0 / guidance.inner_c
+    r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
+    r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
+    r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
+    q0, q1, q2 = position[0], position[1], position[2]
+    # First pass, over all points (a SIMD loop): lambda_o^2, which says whether p_j is inside E_o.
+    outer_scale = np.empty(n_points)
     for j in range(n_points):
+        d0, d1, d2 = points[j, 0] - q0, points[j, 1] - q1, points[j, 2] - q2
         # Relative position in I, then resolved in B: p_j = O (P_j - q).
-        d0 = points[j, 0] - position[0]
-        d1 = points[j, 1] - position[1]
-        d2 = points[j, 2] - position[2]
-        p1 = rotation[0, 0] * d0 + rotation[0, 1] * d1 + rotation[0, 2] * d2
-        p2 = rotation[1, 0] * d0 + rotation[1, 1] * d1 + rotation[1, 2] * d2
-        p3 = rotation[2, 0] * d0 + rotation[2, 1] * d1 + rotation[2, 2] * d2
-        outer = (p1 * inv_ao) ** 2 + (p2 * inv_bo) ** 2 + (p3 * inv_co) ** 2
+        p1 = r00 * d0 + r01 * d1 + r02 * d2
+        p2 = r10 * d0 + r11 * d1 + r12 * d2
+        p3 = r20 * d0 + r21 * d1 + r22 * d2
+        outer_scale[j] = (p1 * inv_ao) ** 2 + (p2 * inv_bo) ** 2 + (p3 * inv_co) ** 2
+    # Second pass, over the points inside E_o only, in order.
+    for j in range(n_points):
+        outer = outer_scale[j]
         if outer >= 1.0 or outer == 0.0:  # outside E_o (or the vehicle's own centre)
             continue
         n_inside += 1
+        d0, d1, d2 = points[j, 0] - q0, points[j, 1] - q1, points[j, 2] - q2
+        p1 = r00 * d0 + r01 * d1 + r02 * d2
+        p2 = r10 * d0 + r11 * d1 + r12 * d2
+        p3 = r20 * d0 + r21 * d1 + r22 * d2
         inner = (p1 * inv_ai) ** 2 + (p2 * inv_bi) ** 2 + (p3 * inv_ci) ** 2
         u = _potential(outer, inner, guidance.max_potential)
         norm = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)

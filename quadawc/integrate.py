@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ._jit import inline_jit, jit
+from ._jit import inline_jit
 from .dynamics import STATE_SIZE, wrench_derivative_trig
 
 __all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "shifted_sin_cos"]
@@ -50,7 +50,7 @@ def shifted_sin_cos(sin_a, cos_a, d):
     return sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d
 
 
-@jit
+@inline_jit
 def rk4_step(state, wrench, force, vehicle, step, stages, stage_state, stage_derivative, out):
     """One step of the explicit Runge-Kutta method (RK4_A, RK4_B) for eq. (5)-(10).
 

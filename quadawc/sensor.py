@@ -126,15 +126,15 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
         Sensor (vehicle) position in I (m).
     rotation : ndarray, shape (3, 3)
         O, from I to B.
-    directions : ndarray, shape (n_rays, 3)
-        Ray directions in B.
+    directions : ndarray, shape (3, n_rays)
+        Ray directions in B, one row per component (``Sensor.directions().T``, contiguous).
     max_range, noise_std : float
         Range and range-noise standard deviation (m).
     world : ndarray, shape (n_obstacles, 8)
     rng : ndarray of int64, shape (1,)
         Noise generator state, advanced in place.
     out : ndarray, shape (n_rays, 3)
-        Receives the points in B in its first rows, in the order of ``directions``.
+        Receives the points in B in its first rows, in the order of the rays.
 
     Returns
     -------
@@ -145,31 +145,38 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
     The same ray tests as :func:`quadawc.world.ray_distance`, in the other loop order:
     for each obstacle, one loop over all rays with a single kind of test, which the
     compiler turns into SIMD code. An obstacle whose nearest point is out of range is
-    skipped: no ray could hit it within range.
+    skipped, since no ray could hit it within range; with none in range, no ray is cast.
     """
-    n_rays = directions.shape[0]
-    if world.shape[0] == 0:
-        return 0
+    n_rays = directions.shape[1]
     o0, o1, o2 = position[0], position[1], position[2]
+    in_range = 0
+    for row in range(world.shape[0]):
+        if signed_distance(o0, o1, o2, world, row) <= max_range:
+            in_range += 1
+    if in_range == 0:
+        return 0
     # Directions in I, O' d_B, one row per component (contiguous for SIMD).
+    r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
+    r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
+    r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
     e = np.empty((3, n_rays))
     for ray in range(n_rays):
-        d0, d1, d2 = directions[ray, 0], directions[ray, 1], directions[ray, 2]
-        e[0, ray] = rotation[0, 0] * d0 + rotation[1, 0] * d1 + rotation[2, 0] * d2
-        e[1, ray] = rotation[0, 1] * d0 + rotation[1, 1] * d1 + rotation[2, 1] * d2
-        e[2, ray] = rotation[0, 2] * d0 + rotation[1, 2] * d1 + rotation[2, 2] * d2
+        d0, d1, d2 = directions[0, ray], directions[1, ray], directions[2, ray]
+        e[0, ray] = r00 * d0 + r10 * d1 + r20 * d2
+        e[1, ray] = r01 * d0 + r11 * d1 + r21 * d2
+        e[2, ray] = r02 * d0 + r12 * d1 + r22 * d2
     best = np.full(n_rays, math.inf)
     for row in range(world.shape[0]):
-        if signed_distance(o0, o1, o2, world, row) > max_range:
-            continue
-        _cast_rays(o0, o1, o2, e, world, row, best)
+        if signed_distance(o0, o1, o2, world, row) <= max_range:
+            _cast_rays(o0, o1, o2, e, world, row, best)
     n_points = 0
     for ray in range(n_rays):
         distance = best[ray]
         if distance <= max_range:
             if noise_std > 0.0:
                 distance = max(0.0, distance + noise_std * normal_sample(rng))
-            for i in range(3):
-                out[n_points, i] = distance * directions[ray, i]
+            out[n_points, 0] = distance * directions[0, ray]
+            out[n_points, 1] = distance * directions[1, ray]
+            out[n_points, 2] = distance * directions[2, ray]
             n_points += 1
     return n_points

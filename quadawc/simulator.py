@@ -42,7 +42,7 @@ from .integrate import rk4_step
 from .saturation import propeller_speeds_from_squared, saturate, squared_speeds_from_wrench, wrench_from_squared_speeds
 from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
-from .strategies.dispatch import WORK_SIZE, allocate
+from .strategies.dispatch import WORK_SIZE, allocate, family
 from .scenario import Scenario
 from .sensor import scan
 from .wind import encode_wind, wind_force
@@ -179,8 +179,14 @@ def _log_row(log, row, time, state, commanded, delivered, nominal_parts, awc, re
 
 
 @jit
+def _wind_force_called(time, table, series, out):
+    """:func:`quadawc.wind.wind_force` as a call, not inlined: for substeps after the first only."""
+    return wind_force(time, table, series, out)
+
+
+@jit
 def run_kernel(initial_state, destination, vehicle, gains, guidance, directions, world, wind_table, wind_series,
-               settings, log, metrics):
+               settings, strategy, log, metrics):
     """Fly one scenario; the compiled closed loop.
 
     Parameters
@@ -198,6 +204,9 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     wind_series : ndarray, shape (n_samples, 3)
         Force samples of the sampled wind models (:mod:`quadawc.wind`).
     settings : SimulationParams
+    strategy : PaperFamily or FlightStackFamily
+        The saturation strategy's family marker (:func:`quadawc.strategies.dispatch.family`):
+        each family is a specialisation of this kernel, with only its strategies compiled.
     log : ndarray, shape (n_rows, len(COLUMNS))
         Receives the time series; needs ``max_steps // log_every + 2`` rows, or 0 rows
         for no time series.
@@ -229,6 +238,10 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     rotation = np.empty((3, 3))
     q_matrix = np.empty((3, 3))
     n_rays = directions.shape[0]
+    rays = np.empty((3, n_rays))  # the scan wants one row per component
+    for ray in range(n_rays):
+        for i in range(3):
+            rays[i, ray] = directions[ray, i]
     scan_body = np.empty((n_rays, 3))
     points = np.empty((n_rays, 3))
     n_points = 0
@@ -295,9 +308,10 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     step = 0
     time = 0.0
     distance = 0.0
-    clearance = world_clearance(state[0], state[1], state[2], world) - vehicle.radius
+    clearance = 0.0
     while True:
         time = step * h
+        clearance = world_clearance(state[0], state[1], state[2], world) - vehicle.radius
         # The attitude's sines and cosines, once per step for eq. (3), (9), (12) and (49).
         sf, cf = math.sin(state[6]), math.cos(state[6])
         st, ct = math.sin(state[7]), math.cos(state[7])
@@ -306,7 +320,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         euler_rate_matrix_trig(sf, cf, st, ct, q_matrix)
         # Sensor: points in B, registered in I with the pose at the scan.
         if step % settings.sensor_every == 0:
-            n_points = scan(position, rotation, directions, settings.sensor_range, settings.noise_std,
+            n_points = scan(position, rotation, rays, settings.sensor_range, settings.noise_std,
                             world, rng, scan_body)
             for j in range(n_points):
                 for i in range(3):
@@ -363,9 +377,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                     squared_cmd[i] = nominal_squared[i]
                     awc[i] = 0.0
             else:
-                residual = allocate(settings.strategy, settings.strategy_option, nominal, vehicle, awc_gains,
-                                    awc_loop, lower, upper, aw_state, gains.dynamic_rates, cf * ct, awc_work,
-                                    awc_status, awc, squared_cmd)
+                residual = allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, aw_state,
+                                    gains.dynamic_rates, cf * ct, awc_work, awc_status, awc, squared_cmd)
             for i in range(4):
                 commanded[i] = nominal[i] + awc[i]
                 squared[i] = saturate(squared_cmd[i], 0.0, vehicle.max_squared_speed)
@@ -400,13 +413,6 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         max_residual = max(max_residual, residual)
         min_clearance = min(min_clearance, clearance)
         min_tilt_cosine = min(min_tilt_cosine, rotation[2, 2])  # cos(tilt) = c_phi c_theta
-        if logging and step % settings.log_every == 0:
-            propeller_speeds_from_squared(squared_cmd, speeds_cmd)
-            propeller_speeds_from_squared(squared, speeds)
-            _log_row(log, rows, time, state, commanded, delivered, nominal_parts, awc, residual, speeds_cmd, speeds,
-                     filter_state, gamma_d, gamma_d_dot, omega_d, omega_d_dot, repulsive, attractive, command,
-                     n_points, n_inside, wind, distance, clearance)
-            rows += 1
         # Terminations, checked on the state at this step's start.
         finite = True
         for i in range(STATE_SIZE):
@@ -424,14 +430,15 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             termination = 4
         else:
             termination = -1
+        # Every log_every-th step is logged, and the last one.
+        if logging and (step % settings.log_every == 0 or termination >= 0):
+            propeller_speeds_from_squared(squared_cmd, speeds_cmd)
+            propeller_speeds_from_squared(squared, speeds)
+            _log_row(log, rows, time, state, commanded, delivered, nominal_parts, awc, residual, speeds_cmd, speeds,
+                     filter_state, gamma_d, gamma_d_dot, omega_d, omega_d_dot, repulsive, attractive, command,
+                     n_points, n_inside, wind, distance, clearance)
+            rows += 1
         if termination >= 0:
-            if logging and step % settings.log_every != 0:
-                propeller_speeds_from_squared(squared_cmd, speeds_cmd)
-                propeller_speeds_from_squared(squared, speeds)
-                _log_row(log, rows, time, state, commanded, delivered, nominal_parts, awc, residual, speeds_cmd,
-                         speeds, filter_state, gamma_d, gamma_d_dot, omega_d, omega_d_dot, repulsive, attractive,
-                         command, n_points, n_inside, wind, distance, clearance)
-                rows += 1
             break
         # Advance the filter (58) and the vehicle over one control period.
         filter_step(filter_state, command, guidance, filter_scratch)
@@ -448,7 +455,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                 for i in range(4):
                     squared[i] = motor_speeds[i] * motor_speeds[i]
                 wrench_from_squared_speeds(squared, vehicle, delivered)
-            wind_force(time + sub * sub_h, wind_table, wind_series, wind)
+            if sub > 0:  # the first substep's wind is the step's, computed above
+                _wind_force_called(time + sub * sub_h, wind_table, wind_series, wind)
             rk4_step(state, delivered, wind, vehicle, sub_h, stages, stage_state, stage_derivative, next_state)
             for i in range(STATE_SIZE):
                 state[i] = next_state[i]
@@ -458,7 +466,6 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             body_rates[i] = state[9 + i]
         path_length += math.sqrt((state[0] - position_before[0]) ** 2 + (state[1] - position_before[1]) ** 2
                                  + (state[2] - position_before[2]) ** 2)
-        clearance = world_clearance(state[0], state[1], state[2], world) - vehicle.radius
         step += 1
     metrics[M_TERMINATION] = termination
     metrics[M_TIME] = time
@@ -601,7 +608,11 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
 
 
 def pack(scenario: Scenario, log_every: int | None = None):
-    """The compiled kernel's arguments for ``scenario`` (without the log and metrics arrays)."""
+    """The compiled kernel's arguments for ``scenario`` (without the log and metrics arrays).
+
+    Every array is the run's own: runs on other threads share none of them, so the
+    reference counts the kernel's calls touch never bounce between cores.
+    """
     h = scenario.simulation.control_step_s
     phi, gamma = filter_discretisation(scenario.guidance.filter_poles, h)
     g = scenario.guidance
@@ -619,7 +630,9 @@ def pack(scenario: Scenario, log_every: int | None = None):
     return (
         initial, np.array(scenario.destination_m), scenario.vehicle.params(), gains, guidance,
         scenario.sensor.directions().copy(), encode_world(scenario.obstacles),
-        *encode_wind(scenario.wind, scenario.simulation.duration_s), _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
+        *encode_wind(scenario.wind, scenario.simulation.duration_s),
+        _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
+        family(STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].option),
     )
 
 

@@ -156,15 +156,16 @@ def _ray_box(o0, o1, o2, d0, d1, d2, c0, c1, c2, h0, h1, h2):
 
 
 @inline_jit
-def _cap(o0, o1, o2, d0, d1, d2, radius, plane):
+def _cap(o0, o1, o2, d0, d1, inverse_d2, radius, plane):
     """Distance along the ray to the disc of ``radius`` at z = ``plane`` (origin relative to the axis)."""
-    t = (plane - o2) / d2
+    t = (plane - o2) * inverse_d2
     x, y = o0 + t * d0, o1 + t * d1
     return t if t >= 0.0 and x * x + y * y <= radius * radius else _NO_HIT
 
 
 @inline_jit
-def _ray_cylinder(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
+def _ray_cylinder_side(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
+    """Distance along the ray to the side of the vertical cylinder (between its caps)."""
     m0, m1 = o0 - c0, o1 - c1
     a = d0 * d0 + d1 * d1
     b = m0 * d0 + m1 * d1
@@ -175,11 +176,25 @@ def _ray_cylinder(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
     t = (-b - root) * inverse
     t = t if t >= 0.0 else (-b + root) * inverse
     z = o2 + t * d2
-    best = t if a > 0.0 and disc >= 0.0 and t >= 0.0 and z_min <= z <= z_max else _NO_HIT
+    return t if a > 0.0 and disc >= 0.0 and t >= 0.0 and z_min <= z <= z_max else _NO_HIT
+
+
+@inline_jit
+def _ray_cylinder_caps(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
+    """Distance along the ray to the nearer cap of the vertical cylinder (``inf`` if neither is hit)."""
+    inverse_d2 = 1.0 / d2
+    m0, m1 = o0 - c0, o1 - c1
+    t = min(_cap(m0, m1, o2, d0, d1, inverse_d2, radius, z_min), _cap(m0, m1, o2, d0, d1, inverse_d2, radius, z_max))
+    return t if d2 != 0.0 else _NO_HIT
+
+
+@inline_jit
+def _ray_cylinder(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
+    best = _ray_cylinder_side(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max)
     # A ray that starts within the slab z_min <= z <= z_max and outside the cylinder meets
     # the side before it could meet a cap from inside: the caps matter only from outside the slab.
-    if d2 != 0.0 and (o2 < z_min or o2 > z_max):
-        best = min(best, _cap(m0, m1, o2, d0, d1, d2, radius, z_min), _cap(m0, m1, o2, d0, d1, d2, radius, z_max))
+    if o2 < z_min or o2 > z_max:
+        best = min(best, _ray_cylinder_caps(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max))
     return best
 
 
@@ -227,10 +242,15 @@ def cast_rays(o0, o1, o2, directions, world, row, best):
             t = _ray_box(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0, s1,
                          s2)
             best[ray] = min(best[ray], t)
-    else:
+    elif o2 < s1 or o2 > s2:  # a cylinder seen from above or below: side and caps
         for ray in range(n_rays):
             t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, s0, s1,
                               s2)
+            best[ray] = min(best[ray], t)
+    else:  # from within its height: the side only (see _ray_cylinder), tested once outside the loop
+        for ray in range(n_rays):
+            t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1,
+                                   s0, s1, s2)
             best[ray] = min(best[ray], t)
     return best
 

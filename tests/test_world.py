@@ -62,11 +62,11 @@ def test_scan_returns_points_in_body_frame():
     # Yawed +90 deg: the wall, along +i in I, lies along -b2 in B.
     psi = math.pi / 2
     rotation = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
-    n = scan(np.zeros(3), rotation, directions, 5.0, 0.0, world, rng, out)
+    n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 5.0, 0.0, world, rng, out)
     assert n == 1
     np.testing.assert_allclose(out[0], [0.0, -2.0, 0.0], atol=1e-12)
     # Out of range: nothing.
-    assert scan(np.array([-4.0, 0, 0]), np.eye(3), directions, 5.0, 0.0, world, rng, out) == 0
+    assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 5.0, 0.0, world, rng, out) == 0
 
 
 def test_range_noise_is_seeded_and_has_the_requested_spread():
@@ -78,7 +78,7 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
     def noisy(seed):
         out = np.empty((len(directions), 3))
         rng = np.array([seed], dtype=np.int64)
-        n = scan(np.zeros(3), np.eye(3), directions, 5.0, 0.05, world, rng, out)
+        n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 5.0, 0.05, world, rng, out)
         return np.linalg.norm(out[:n], axis=1)
 
     a, b, c = noisy(7), noisy(7), noisy(8)
