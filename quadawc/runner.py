@@ -17,6 +17,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from . import warmup
 from .scenario import Scenario
 from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, pack, run_kernel
 
@@ -30,7 +31,10 @@ def _fly(scenario: Scenario, log) -> Result:
     settings = args[-2]
     data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
     metrics = np.empty(N_METRICS)
+    first = warmup.before_first_run(args[-1])
     run_kernel(*args, data, metrics)
+    if first:
+        warmup.after_first_run(args[-1])
     rows = int(metrics[M_ROWS])
     # A flight that ended early keeps only the rows it wrote, not the room for its duration.
     data = data[:rows].copy() if rows < data.shape[0] else data

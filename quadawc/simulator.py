@@ -303,7 +303,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     saturated_steps = 0
     min_tilt_cosine = 1.0
     termination = 4  # TIMED_OUT unless something else happens first
-    rows = 0
+    rows = settings.log_every - settings.log_every  # 0, typed int64 (a literal 0 would compile _log_row twice)
     path_length = 0.0
     step = 0
     time = 0.0
