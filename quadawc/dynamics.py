@@ -35,6 +35,7 @@ __all__ = [
     "euler_rates",
     "wrench_derivative",
     "wrench_derivative_trig",
+    "state_derivative",
     "derivative",
 ]
 
@@ -127,31 +128,62 @@ def wrench_derivative(state, wrench, force, vehicle, out):
 
 @inline_jit
 def wrench_derivative_trig(state, sf, cf, st, ct, sp, cp, wrench, force, vehicle, out):
-    """:func:`wrench_derivative` given the sines and cosines of the state's phi, theta, psi.
+    """:func:`wrench_derivative` given the sines and cosines of the state's phi, theta, psi."""
+    d = state_derivative(
+        (state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8], state[9],
+         state[10], state[11]), sf, cf, st, ct, sp, cp, wrench[0], wrench[1], wrench[2], wrench[3], force[0],
+        force[1], force[2], vehicle)
+    for i in range(STATE_SIZE):
+        out[i] = d[i]
+    return out
 
-    The integrator knows them without calling ``sin`` and ``cos`` at every stage
-    (:func:`quadawc.integrate.rk4_step`); the equations are here, once.
+
+@inline_jit
+def state_derivative(state, sf, cf, st, ct, sp, cp, thrust, tau1, tau2, tau3, f0, f1, f2, vehicle):
+    """Eqs. (5), (6), (10) on scalars: the one copy of the equations of motion.
+
+    Parameters
+    ----------
+    state : tuple of 12 floats
+        See the module docstring.
+    sf, cf, st, ct, sp, cp : float
+        Sines and cosines of the state's phi, theta, psi: the integrator knows them
+        without calling ``sin`` and ``cos`` at every stage (:func:`quadawc.integrate.rk4_step`).
+    thrust, tau1, tau2, tau3 : float
+        Delivered thrust (N, along -b3) and body torques (N m, in B).
+    f0, f1, f2 : float
+        External force in I (N).
+    vehicle : VehicleParams
+
+    Returns
+    -------
+    tuple of 12 floats
+        d(state)/dt. Scalars in and out, so that the compiled integrator keeps its stages
+        in registers.
     """
     w1, w2, w3 = state[9], state[10], state[11]
-    thrust = wrench[0]
     # Reciprocals, which the compiler takes out of the integration loop: divisions are slow.
     inv_m = 1.0 / vehicle.mass
     jx, jy, jz = vehicle.inertia_x, vehicle.inertia_y, vehicle.inertia_z
     inv_jx, inv_jy, inv_jz = 1.0 / jx, 1.0 / jy, 1.0 / jz
-    # Translational dynamics, eq. (5), plus the external force.
-    out[0] = state[3]
-    out[1] = state[4]
-    out[2] = state[5]
-    out[3] = (-thrust * (cf * st * cp + sf * sp) + force[0]) * inv_m
-    out[4] = (-thrust * (cf * st * sp - sf * cp) + force[1]) * inv_m
-    out[5] = vehicle.gravity + (-thrust * cf * ct + force[2]) * inv_m
     # Attitude kinematics, eq. (10).
-    out[6], out[7], out[8] = _euler_rates_trig(sf, cf, st, ct, w1, w2, w3)
-    # Rotational dynamics, eq. (6): J omega' = tau - omega x J omega, J diagonal.
-    out[9] = (wrench[1] - (w2 * jz * w3 - w3 * jy * w2)) * inv_jx
-    out[10] = (wrench[2] - (w3 * jx * w1 - w1 * jz * w3)) * inv_jy
-    out[11] = (wrench[3] - (w1 * jy * w2 - w2 * jx * w1)) * inv_jz
-    return out
+    phi_dot, theta_dot, psi_dot = _euler_rates_trig(sf, cf, st, ct, w1, w2, w3)
+    return (
+        state[3],
+        state[4],
+        state[5],
+        # Translational dynamics, eq. (5), plus the external force.
+        (-thrust * (cf * st * cp + sf * sp) + f0) * inv_m,
+        (-thrust * (cf * st * sp - sf * cp) + f1) * inv_m,
+        vehicle.gravity + (-thrust * cf * ct + f2) * inv_m,
+        phi_dot,
+        theta_dot,
+        psi_dot,
+        # Rotational dynamics, eq. (6): J omega' = tau - omega x J omega, J diagonal.
+        (tau1 - (w2 * jz * w3 - w3 * jy * w2)) * inv_jx,
+        (tau2 - (w3 * jx * w1 - w1 * jz * w3)) * inv_jy,
+        (tau3 - (w1 * jy * w2 - w2 * jx * w1)) * inv_jz,
+    )
 
 
 @jit

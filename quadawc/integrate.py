@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ._jit import inline_jit
-from .dynamics import STATE_SIZE, wrench_derivative_trig
+from .dynamics import STATE_SIZE, state_derivative
 
 __all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "shifted_sin_cos"]
 
@@ -51,8 +51,8 @@ def shifted_sin_cos(sin_a, cos_a, d):
 
 
 @inline_jit
-def rk4_step(state, wrench, force, vehicle, step, stages, stage_state, stage_derivative, out):
-    """One step of the explicit Runge-Kutta method (RK4_A, RK4_B) for eq. (5)-(10).
+def rk4_step(state, wrench, force, vehicle, step, out):
+    """One step of the classical fourth-order Runge-Kutta method (RK4_A, RK4_B) for eq. (5)-(10).
 
     Parameters
     ----------
@@ -63,50 +63,48 @@ def rk4_step(state, wrench, force, vehicle, step, stages, stage_state, stage_der
     vehicle : VehicleParams
     step : float
         Step size h (s).
-    stages : ndarray, shape (4, 12)
-        Scratch space for the stage derivatives.
-    stage_state, stage_derivative : ndarray, shape (12,)
-        Scratch space for a stage's state and derivative.
     out : ndarray, shape (12,)
-        Receives the state at the end of the step (may not alias ``state``).
+        Receives the state at the end of the step (may alias ``state``).
 
     Notes
     -----
-    The attitude's sines and cosines are taken once, at the start of the step; each
-    stage's follow from them by :func:`shifted_sin_cos` (24 calls of ``sin``/``cos``
-    become 6, a third of a control step's time before).
+    The stages are tuples of scalars (:func:`quadawc.dynamics.state_derivative`), which
+    the compiler keeps in registers. The attitude's sines and cosines are taken once, at
+    the start of the step; each stage's follow from them by :func:`shifted_sin_cos` (24
+    calls of ``sin``/``cos`` become 6).
     """
-    sf0, cf0 = math.sin(state[6]), math.cos(state[6])
-    st0, ct0 = math.sin(state[7]), math.cos(state[7])
-    sp0, cp0 = math.sin(state[8]), math.cos(state[8])
-    n_stages = RK4_B.shape[0]
-    for s in range(n_stages):
-        for i in range(STATE_SIZE):
-            increment = 0.0
-            for j in range(s):
-                increment += step * RK4_A[s, j] * stages[j, i]
-            stage_state[i] = state[i] + increment
-        if s == 0:
-            sf, cf, st, ct, sp, cp = sf0, cf0, st0, ct0, sp0, cp0
-        else:
-            sf, cf = shifted_sin_cos(sf0, cf0, _stage_increment(stages, s, 6, step))
-            st, ct = shifted_sin_cos(st0, ct0, _stage_increment(stages, s, 7, step))
-            sp, cp = shifted_sin_cos(sp0, cp0, _stage_increment(stages, s, 8, step))
-        wrench_derivative_trig(stage_state, sf, cf, st, ct, sp, cp, wrench, force, vehicle, stage_derivative)
-        for i in range(STATE_SIZE):  # no array views in this hot loop: they cost reference counting
-            stages[s, i] = stage_derivative[i]
+    x = (state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8], state[9],
+         state[10], state[11])
+    t0, t1, t2, t3 = wrench[0], wrench[1], wrench[2], wrench[3]
+    f0, f1, f2 = force[0], force[1], force[2]
+    sf0, cf0 = math.sin(x[6]), math.cos(x[6])
+    st0, ct0 = math.sin(x[7]), math.cos(x[7])
+    sp0, cp0 = math.sin(x[8]), math.cos(x[8])
+    k1 = state_derivative(x, sf0, cf0, st0, ct0, sp0, cp0, t0, t1, t2, t3, f0, f1, f2, vehicle)
+    c = step * RK4_A[1, 0]
+    sf, cf = shifted_sin_cos(sf0, cf0, c * k1[6])
+    st, ct = shifted_sin_cos(st0, ct0, c * k1[7])
+    sp, cp = shifted_sin_cos(sp0, cp0, c * k1[8])
+    k2 = state_derivative(_shift(x, c, k1), sf, cf, st, ct, sp, cp, t0, t1, t2, t3, f0, f1, f2, vehicle)
+    c = step * RK4_A[2, 1]
+    sf, cf = shifted_sin_cos(sf0, cf0, c * k2[6])
+    st, ct = shifted_sin_cos(st0, ct0, c * k2[7])
+    sp, cp = shifted_sin_cos(sp0, cp0, c * k2[8])
+    k3 = state_derivative(_shift(x, c, k2), sf, cf, st, ct, sp, cp, t0, t1, t2, t3, f0, f1, f2, vehicle)
+    c = step * RK4_A[3, 2]
+    sf, cf = shifted_sin_cos(sf0, cf0, c * k3[6])
+    st, ct = shifted_sin_cos(st0, ct0, c * k3[7])
+    sp, cp = shifted_sin_cos(sp0, cp0, c * k3[8])
+    k4 = state_derivative(_shift(x, c, k3), sf, cf, st, ct, sp, cp, t0, t1, t2, t3, f0, f1, f2, vehicle)
+    b0, b1, b2, b3 = step * RK4_B[0], step * RK4_B[1], step * RK4_B[2], step * RK4_B[3]
     for i in range(STATE_SIZE):
-        acc = state[i]
-        for s in range(n_stages):
-            acc += step * RK4_B[s] * stages[s, i]
-        out[i] = acc
+        out[i] = x[i] + b0 * k1[i] + b1 * k2[i] + b2 * k3[i] + b3 * k4[i]
     return out
 
 
 @inline_jit
-def _stage_increment(stages, s, i, step):
-    """Stage ``s``'s increment of state component ``i``: h sum_j a_sj k_j[i]."""
-    increment = 0.0
-    for j in range(s):
-        increment += step * RK4_A[s, j] * stages[j, i]
-    return increment
+def _shift(x, c, k):
+    """The stage state x + c k of two 12-tuples (RK4's tableau has one non-zero entry per row)."""
+    return (x[0] + c * k[0], x[1] + c * k[1], x[2] + c * k[2], x[3] + c * k[3], x[4] + c * k[4], x[5] + c * k[5],
+            x[6] + c * k[6], x[7] + c * k[7], x[8] + c * k[8], x[9] + c * k[9], x[10] + c * k[10],
+            x[11] + c * k[11])

@@ -227,10 +227,6 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     h = settings.control_step
     sub_h = h / settings.substeps
     state = initial_state.copy()
-    next_state = np.empty(STATE_SIZE)
-    stages = np.empty((4, STATE_SIZE))
-    stage_state = np.empty(STATE_SIZE)
-    stage_derivative = np.empty(STATE_SIZE)
     # Copies of parts of the state, kept current: passing slices would cost reference counting.
     position = state[0:3].copy()
     attitude = state[6:9].copy()
@@ -457,9 +453,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                 wrench_from_squared_speeds(squared, vehicle, delivered)
             if sub > 0:  # the first substep's wind is the step's, computed above
                 _wind_force_called(time + sub * sub_h, wind_table, wind_series, wind)
-            rk4_step(state, delivered, wind, vehicle, sub_h, stages, stage_state, stage_derivative, next_state)
-            for i in range(STATE_SIZE):
-                state[i] = next_state[i]
+            rk4_step(state, delivered, wind, vehicle, sub_h, state)
         for i in range(3):
             position[i] = state[i]
             attitude[i] = state[6 + i]

@@ -52,10 +52,9 @@ def test_wind_force_enters_eq_5(vehicle):
 
 def _integrate(state, wrench, force, vehicle, step, n):
     params = vehicle.params()
-    stages, scratch, out = np.empty((4, 12)), np.empty(12), np.empty(12)
+    out = np.empty(12)
     for _ in range(n):
-        rk4_step(state, np.asarray(wrench, float), np.asarray(force, float), params, step, stages, scratch,
-                 np.empty(12), out)
+        rk4_step(state, np.asarray(wrench, float), np.asarray(force, float), params, step, out)
         state = out.copy()
     return state
 

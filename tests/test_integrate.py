@@ -26,9 +26,9 @@ def test_measured_order_is_four(vehicle):
     errors = []
     for n in (25, 50, 100):
         y = y0.copy()
-        stages, scratch, out = np.empty((4, 12)), np.empty(12), np.empty(12)
+        out = np.empty(12)
         for _ in range(n):
-            rk4_step(y, wrench, force, params, t_end / n, stages, scratch, np.empty(12), out)
+            rk4_step(y, wrench, force, params, t_end / n, out)
             y = out.copy()
         errors.append(np.abs(y - ref).max())
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
