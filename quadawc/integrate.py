@@ -14,7 +14,7 @@ import numpy as np
 from ._jit import inline_jit
 from .dynamics import STATE_SIZE, state_derivative
 
-__all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "shifted_sin_cos"]
+__all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "rk4_tuple", "shifted_sin_cos"]
 
 #: Butcher tableau of the classical fourth-order Runge-Kutta method.
 RK4_A = np.array(
@@ -51,7 +51,7 @@ def shifted_sin_cos(sin_a, cos_a, d):
 
 
 @inline_jit
-def rk4_step(state, wrench, force, vehicle, step, out):
+def rk4_tuple(state, wrench, force, vehicle, step):
     """One step of the classical fourth-order Runge-Kutta method (RK4_A, RK4_B) for eq. (5)-(10).
 
     Parameters
@@ -63,15 +63,19 @@ def rk4_step(state, wrench, force, vehicle, step, out):
     vehicle : VehicleParams
     step : float
         Step size h (s).
-    out : ndarray, shape (12,)
-        Receives the state at the end of the step (may alias ``state``).
+
+    Returns
+    -------
+    tuple of 12 floats
+        The state at the end of the step.
 
     Notes
     -----
     The stages are tuples of scalars (:func:`quadawc.dynamics.state_derivative`), which
     the compiler keeps in registers. The attitude's sines and cosines are taken once, at
     the start of the step; each stage's follow from them by :func:`shifted_sin_cos` (24
-    calls of ``sin``/``cos`` become 6).
+    calls of ``sin``/``cos`` become 6). No loop: the compiler prunes the reference counting of
+    its array arguments, which a loop would keep at every step.
     """
     x = (state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8], state[9],
          state[10], state[11])
@@ -97,8 +101,26 @@ def rk4_step(state, wrench, force, vehicle, step, out):
     sp, cp = shifted_sin_cos(sp0, cp0, c * k3[8])
     k4 = state_derivative(_shift(x, c, k3), sf, cf, st, ct, sp, cp, t0, t1, t2, t3, f0, f1, f2, vehicle)
     b0, b1, b2, b3 = step * RK4_B[0], step * RK4_B[1], step * RK4_B[2], step * RK4_B[3]
+    return (x[0] + b0 * k1[0] + b1 * k2[0] + b2 * k3[0] + b3 * k4[0],
+            x[1] + b0 * k1[1] + b1 * k2[1] + b2 * k3[1] + b3 * k4[1],
+            x[2] + b0 * k1[2] + b1 * k2[2] + b2 * k3[2] + b3 * k4[2],
+            x[3] + b0 * k1[3] + b1 * k2[3] + b2 * k3[3] + b3 * k4[3],
+            x[4] + b0 * k1[4] + b1 * k2[4] + b2 * k3[4] + b3 * k4[4],
+            x[5] + b0 * k1[5] + b1 * k2[5] + b2 * k3[5] + b3 * k4[5],
+            x[6] + b0 * k1[6] + b1 * k2[6] + b2 * k3[6] + b3 * k4[6],
+            x[7] + b0 * k1[7] + b1 * k2[7] + b2 * k3[7] + b3 * k4[7],
+            x[8] + b0 * k1[8] + b1 * k2[8] + b2 * k3[8] + b3 * k4[8],
+            x[9] + b0 * k1[9] + b1 * k2[9] + b2 * k3[9] + b3 * k4[9],
+            x[10] + b0 * k1[10] + b1 * k2[10] + b2 * k3[10] + b3 * k4[10],
+            x[11] + b0 * k1[11] + b1 * k2[11] + b2 * k3[11] + b3 * k4[11])
+
+
+@inline_jit
+def rk4_step(state, wrench, force, vehicle, step, out):
+    """:func:`rk4_tuple` written into ``out`` (shape (12,), may alias ``state``)."""
+    x = rk4_tuple(state, wrench, force, vehicle, step)
     for i in range(STATE_SIZE):
-        out[i] = x[i] + b0 * k1[i] + b1 * k2[i] + b2 * k3[i] + b3 * k4[i]
+        out[i] = x[i]
     return out
 
 

@@ -38,14 +38,14 @@ from .control import (
 from .control import desired_attitude_trig
 from .dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from .guidance import GuidanceParams, attractive_velocity, filter_discretisation, filter_step, repulsive_velocity
-from .integrate import rk4_step
+from .integrate import rk4_tuple
 from .saturation import propeller_speeds_from_squared, saturate, squared_speeds_from_wrench, wrench_from_squared_speeds
 from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
 from .strategies.dispatch import WORK_SIZE, allocate, family
 from .scenario import Scenario
 from .sensor import scan
-from .wind import encode_wind, wind_force
+from .wind import encode_wind, tabulate_wind
 from .world import encode_world, world_clearance
 
 __all__ = ["Termination", "Result", "run_kernel", "COLUMNS", "METRICS", "pack"]
@@ -125,6 +125,10 @@ M_TERMINATION, M_TIME, M_PATH, M_DISTANCE, M_MAX_CMD, M_MAX_SPEED, M_RESIDUAL, M
     M_ROWS = range(N_METRICS)
 
 
+#: Control steps whose wind forces the kernel tabulates at once (:func:`quadawc.wind.tabulate_wind`).
+WIND_BLOCK = 256
+
+
 class SimulationParams(NamedTuple):
     """Run settings as the compiled kernel takes them."""
 
@@ -176,12 +180,6 @@ def _log_row(log, row, time, state, commanded, delivered, nominal_parts, awc, re
     out[row, C_POINTS + 1] = n_inside
     out[row, C_DISTANCE] = distance
     out[row, C_CLEARANCE] = clearance
-
-
-@jit
-def _wind_force_called(time, table, series, out):
-    """:func:`quadawc.wind.wind_force` as a call, not inlined: for substeps after the first only."""
-    return wind_force(time, table, series, out)
 
 
 @jit
@@ -267,6 +265,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     speeds = np.empty(4)
     speeds_cmd = np.empty(4)
     wind = np.zeros(3)
+    wind_block = np.empty((WIND_BLOCK * settings.substeps, 3))
     awc_gains = np.empty(4)
     awc_gains[0] = gains.k_aw_thrust
     for i in range(3):
@@ -393,7 +392,12 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             squared_speeds_from_wrench(commanded, vehicle, squared_cmd)
             for i in range(4):
                 squared[i] = squared_cmd[i]
-        wind_force(time, wind_table, wind_series, wind)
+        # The wind at this step's integration times, tabulated a block of steps at a time.
+        block_row = (step % WIND_BLOCK) * settings.substeps
+        if block_row == 0:
+            tabulate_wind(step, h, settings.substeps, wind_table, wind_series, wind_block)
+        for i in range(3):
+            wind[i] = wind_block[block_row, i]
         distance = math.sqrt((state[0] - destination[0]) ** 2 + (state[1] - destination[1]) ** 2
                              + (state[2] - destination[2]) ** 2)
         for i in range(4):  # squared speeds: sqrt (monotone) is taken once, at the end
@@ -451,9 +455,12 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                 for i in range(4):
                     squared[i] = motor_speeds[i] * motor_speeds[i]
                 wrench_from_squared_speeds(squared, vehicle, delivered)
-            if sub > 0:  # the first substep's wind is the step's, computed above
-                _wind_force_called(time + sub * sub_h, wind_table, wind_series, wind)
-            rk4_step(state, delivered, wind, vehicle, sub_h, state)
+            if sub > 0:  # the first substep's wind is the step's, read above
+                for i in range(3):
+                    wind[i] = wind_block[block_row + sub, i]
+            new_state = rk4_tuple(state, delivered, wind, vehicle, sub_h)
+            for i in range(STATE_SIZE):
+                state[i] = new_state[i]
         for i in range(3):
             position[i] = state[i]
             attitude[i] = state[6 + i]

@@ -46,6 +46,7 @@ __all__ = [
     "ONE_MINUS_COSINE",
     "encode_wind",
     "wind_force",
+    "tabulate_wind",
 ]
 
 CONSTANT = 0  #: row [0, Fx, Fy, Fz, 0, 0, 0, 0]
@@ -490,6 +491,34 @@ def encode_wind(models, duration_s: float = 0.0) -> tuple[np.ndarray, np.ndarray
 
 
 @inline_jit
+def _sample_position(time, start, step, count):
+    """(k, k + 1 clipped, fraction) of ``time`` (s) in a series of ``count`` samples ``step`` apart from ``start``."""
+    position = (time - start) / step
+    if position <= 0.0:
+        k, fraction = 0, 0.0
+    elif position >= count - 1:
+        k, fraction = count - 1, 0.0
+    else:
+        k = int(position)
+        fraction = position - k
+    return k, min(k + 1, count - 1), fraction
+
+
+@inline_jit
+def _analytic_scale(time, kind, start, end):
+    """The factor of the force vector of an analytic model (CONSTANT, RECTANGULAR, ONE_MINUS_COSINE) at ``time``."""
+    if kind == CONSTANT:
+        return 1.0
+    if kind == RECTANGULAR:
+        return 1.0 if start <= time < end else 0.0
+    if kind == ONE_MINUS_COSINE:
+        if start <= time < end:
+            return 0.5 * (1.0 - math.cos(2.0 * math.pi * (time - start) / (end - start)))
+        return 0.0
+    return 0.0
+
+
+@inline_jit
 def component_force(time, table, row, series, out):
     """Add the force of wind model ``row`` of ``table`` at ``time`` (s) to ``out`` (N, in I)."""
     kind = int(table[row, 0])
@@ -497,30 +526,11 @@ def component_force(time, table, row, series, out):
         first, count = int(table[row, 1]), int(table[row, 2])
         if count == 0:
             return
-        position = (time - table[row, 4]) / table[row, 3]
-        if position <= 0.0:
-            k, fraction = 0, 0.0
-        elif position >= count - 1:
-            k, fraction = count - 1, 0.0
-        else:
-            k = int(position)
-            fraction = position - k
-        nxt = min(k + 1, count - 1)
+        k, nxt, fraction = _sample_position(time, table[row, 4], table[row, 3], count)
         for i in range(3):
             out[i] += (1.0 - fraction) * series[first + k, i] + fraction * series[first + nxt, i]
         return
-    if kind == CONSTANT:
-        scale = 1.0
-    elif kind == RECTANGULAR:
-        scale = 1.0 if table[row, 4] <= time < table[row, 5] else 0.0
-    elif kind == ONE_MINUS_COSINE:
-        start, end = table[row, 4], table[row, 5]
-        if start <= time < end:
-            scale = 0.5 * (1.0 - math.cos(2.0 * math.pi * (time - start) / (end - start)))
-        else:
-            scale = 0.0
-    else:
-        scale = 0.0
+    scale = _analytic_scale(time, kind, table[row, 4], table[row, 5])
     out[0] += scale * table[row, 1]
     out[1] += scale * table[row, 2]
     out[2] += scale * table[row, 3]
@@ -534,4 +544,37 @@ def wind_force(time, table, series, out):
     out[2] = 0.0
     for row in range(table.shape[0]):
         component_force(time, table, row, series, out)
+    return out
+
+
+@jit
+def tabulate_wind(first_step, step, substeps, table, series, out):
+    """The wind force at the integration times of a block of control steps, in I (N).
+
+    Row ``j * substeps + sub`` of ``out`` (shape (n * substeps, 3)) receives the force at
+    ``(first_step + j) * step + sub * (step / substeps)``, the time of the ``sub``-th
+    integration substep of control step ``first_step + j``, exactly as
+    :func:`wind_force` gives it. The closed loop tabulates its wind a block at a time:
+    one call, instead of one per step whose array arguments cost reference counting.
+    """
+    sub_h = step / substeps
+    for r in range(out.shape[0]):
+        for i in range(3):
+            out[r, i] = 0.0
+    for row in range(table.shape[0]):  # models outside, times inside: no call in the inner loop
+        kind = int(table[row, 0])
+        for r in range(out.shape[0]):
+            time = (first_step + r // substeps) * step + (r % substeps) * sub_h
+            if kind == SAMPLED:
+                first, count = int(table[row, 1]), int(table[row, 2])
+                if count == 0:
+                    continue
+                k, nxt, fraction = _sample_position(time, table[row, 4], table[row, 3], count)
+                for i in range(3):
+                    out[r, i] += (1.0 - fraction) * series[first + k, i] + fraction * series[first + nxt, i]
+            else:
+                scale = _analytic_scale(time, kind, table[row, 4], table[row, 5])
+                out[r, 0] += scale * table[row, 1]
+                out[r, 1] += scale * table[row, 2]
+                out[r, 2] += scale * table[row, 3]
     return out

@@ -16,6 +16,7 @@ from quadawc.wind import (
     _first_order_filter,
     _second_order_filter,
     encode_wind,
+    tabulate_wind,
     wind_force,
 )
 
@@ -322,3 +323,22 @@ def test_models_combine_in_the_kernel_as_the_sum():
     expected[:, 0] += 1.5 * 0.5 * (1 - np.cos(2 * np.pi * phase))
     expected += [0.2, -0.1, 0.05]
     np.testing.assert_allclose(kernel, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_tabulated_blocks_equal_wind_force_at_every_integration_time():
+    """The closed loop reads its wind from blocks (tabulate_wind): the same numbers, bit for bit."""
+    models = [DrydenTurbulence(altitude_m=10.0, wind_speed_20ft_m_s=15.4, seed=4, sample_rate_hz=50.0),
+              RectangularGust(2.0, direction=(0.0, 1.0, 0.0), start_s=0.011, end_s=0.02),
+              OneMinusCosineGust(1.5, direction=(1.0, 0.0, 1.0), start_s=0.005, duration_s=0.03),
+              ConstantWind((0.2, -0.1, 0.05))]
+    table, series = encode_wind(models, 1.0)
+    step, substeps, first = 0.001, 3, 7
+    block = tabulate_wind(first, step, substeps, table, series, np.full((40 * substeps, 3), np.nan))
+    out = np.zeros(3)
+    for r in range(block.shape[0]):
+        time = (first + r // substeps) * step + (r % substeps) * (step / substeps)
+        np.testing.assert_array_equal(block[r], wind_force(time, table, series, out))
+    assert np.any(block[:, 1] != block[0, 1])  # the gusts switch on and off within the block
+    # No wind: zeros.
+    empty, no_series = encode_wind([], 1.0)
+    assert not tabulate_wind(0, step, 1, empty, no_series, np.full((5, 3), np.nan)).any()
