@@ -102,8 +102,11 @@ def desired_attitude_trig(acceleration_x, acceleration_y, vertical_term, sp, cp,
     so that the desired acceleration is produced exactly once the attitude tracks Gamma_d.
     """
     denominator = min(vertical_term, -1e-3)
-    theta_d = math.atan((acceleration_x * cp + acceleration_y * sp) / denominator)
-    phi_d = math.atan((acceleration_x * sp - acceleration_y * cp) * math.cos(theta_d) / denominator)
+    tan_theta_d = (acceleration_x * cp + acceleration_y * sp) / denominator
+    theta_d = math.atan(tan_theta_d)
+    # cos(theta_d) = 1 / sqrt(1 + tan^2 theta_d), theta_d in (-pi/2, pi/2): no call of cos.
+    phi_d = math.atan((acceleration_x * sp - acceleration_y * cp) / math.sqrt(1.0 + tan_theta_d * tan_theta_d)
+                      / denominator)
     out[0] = phi_d
     out[1] = theta_d
     out[2] = 0.0

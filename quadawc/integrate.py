@@ -14,7 +14,7 @@ import numpy as np
 from ._jit import inline_jit
 from .dynamics import STATE_SIZE, state_derivative
 
-__all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "rk4_tuple", "shifted_sin_cos"]
+__all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "rk4_tuple", "rk4_tuple_trig", "shifted_sin_cos"]
 
 #: Butcher tableau of the classical fourth-order Runge-Kutta method.
 RK4_A = np.array(
@@ -77,13 +77,17 @@ def rk4_tuple(state, wrench, force, vehicle, step):
     calls of ``sin``/``cos`` become 6). No loop: the compiler prunes the reference counting of
     its array arguments, which a loop would keep at every step.
     """
+    return rk4_tuple_trig(state, math.sin(state[6]), math.cos(state[6]), math.sin(state[7]), math.cos(state[7]),
+                          math.sin(state[8]), math.cos(state[8]), wrench, force, vehicle, step)
+
+
+@inline_jit
+def rk4_tuple_trig(state, sf0, cf0, st0, ct0, sp0, cp0, wrench, force, vehicle, step):
+    """:func:`rk4_tuple` given the sines and cosines of the state's phi, theta, psi (the closed loop has them)."""
     x = (state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8], state[9],
          state[10], state[11])
     t0, t1, t2, t3 = wrench[0], wrench[1], wrench[2], wrench[3]
     f0, f1, f2 = force[0], force[1], force[2]
-    sf0, cf0 = math.sin(x[6]), math.cos(x[6])
-    st0, ct0 = math.sin(x[7]), math.cos(x[7])
-    sp0, cp0 = math.sin(x[8]), math.cos(x[8])
     k1 = state_derivative(x, sf0, cf0, st0, ct0, sp0, cp0, t0, t1, t2, t3, f0, f1, f2, vehicle)
     c = step * RK4_A[1, 0]
     sf, cf = shifted_sin_cos(sf0, cf0, c * k1[6])

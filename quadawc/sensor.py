@@ -159,12 +159,15 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
     r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
     r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
     r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
-    e = np.empty((3, n_rays))
+    e = np.empty((4, n_rays))
     for ray in range(n_rays):
         d0, d1, d2 = directions[0, ray], directions[1, ray], directions[2, ray]
-        e[0, ray] = r00 * d0 + r10 * d1 + r20 * d2
-        e[1, ray] = r01 * d0 + r11 * d1 + r21 * d2
+        e0 = r00 * d0 + r10 * d1 + r20 * d2
+        e1 = r01 * d0 + r11 * d1 + r21 * d2
+        e[0, ray] = e0
+        e[1, ray] = e1
         e[2, ray] = r02 * d0 + r12 * d1 + r22 * d2
+        e[3, ray] = 1.0 / (e0 * e0 + e1 * e1)  # shared by all cylinders (see quadawc.world.cast_rays)
     best = np.full(n_rays, math.inf)
     for row in range(world.shape[0]):
         if signed_distance(o0, o1, o2, world, row) <= max_range:

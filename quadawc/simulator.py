@@ -38,7 +38,7 @@ from .control import (
 from .control import desired_attitude_trig
 from .dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from .guidance import GuidanceParams, attractive_velocity, filter_discretisation, filter_step, repulsive_velocity
-from .integrate import rk4_tuple
+from .integrate import rk4_tuple_trig
 from .saturation import propeller_speeds_from_squared, saturate, squared_speeds_from_wrench, wrench_from_squared_speeds
 from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
@@ -458,7 +458,11 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             if sub > 0:  # the first substep's wind is the step's, read above
                 for i in range(3):
                     wind[i] = wind_block[block_row + sub, i]
-            new_state = rk4_tuple(state, delivered, wind, vehicle, sub_h)
+            if sub > 0:  # the first substep starts from the step's state, whose trig is known
+                sf, cf = math.sin(state[6]), math.cos(state[6])
+                st, ct = math.sin(state[7]), math.cos(state[7])
+                sp, cp = math.sin(state[8]), math.cos(state[8])
+            new_state = rk4_tuple_trig(state, sf, cf, st, ct, sp, cp, delivered, wind, vehicle, sub_h)
             for i in range(STATE_SIZE):
                 state[i] = new_state[i]
         for i in range(3):

@@ -164,17 +164,20 @@ def _cap(o0, o1, o2, d0, d1, inverse_d2, radius, plane):
 
 
 @inline_jit
-def _ray_cylinder_side(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
-    """Distance along the ray to the side of the vertical cylinder (between its caps)."""
+def _ray_cylinder_side(o0, o1, o2, d0, d1, d2, inverse_a, c0, c1, radius, z_min, z_max):
+    """Distance along the ray to the side of the vertical cylinder (between its caps).
+
+    ``inverse_a`` is 1 / (d0^2 + d1^2), a property of the ray alone: a scan computes it
+    once per ray for all its cylinders (divisions bound the SIMD loop).
+    """
     m0, m1 = o0 - c0, o1 - c1
     a = d0 * d0 + d1 * d1
     b = m0 * d0 + m1 * d1
     c = m0 * m0 + m1 * m1 - radius * radius
     disc = b * b - a * c
     root = math.sqrt(max(disc, 0.0))
-    inverse = 1.0 / a  # one division instead of two: divisions bound the SIMD loop
-    t = (-b - root) * inverse
-    t = t if t >= 0.0 else (-b + root) * inverse
+    t = (-b - root) * inverse_a
+    t = t if t >= 0.0 else (-b + root) * inverse_a
     z = o2 + t * d2
     return t if a > 0.0 and disc >= 0.0 and t >= 0.0 and z_min <= z <= z_max else _NO_HIT
 
@@ -189,8 +192,8 @@ def _ray_cylinder_caps(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
 
 
 @inline_jit
-def _ray_cylinder(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max):
-    best = _ray_cylinder_side(o0, o1, o2, d0, d1, d2, c0, c1, radius, z_min, z_max)
+def _ray_cylinder(o0, o1, o2, d0, d1, d2, inverse_a, c0, c1, radius, z_min, z_max):
+    best = _ray_cylinder_side(o0, o1, o2, d0, d1, d2, inverse_a, c0, c1, radius, z_min, z_max)
     # A ray that starts within the slab z_min <= z <= z_max and outside the cylinder meets
     # the side before it could meet a cap from inside: the caps matter only from outside the slab.
     if o2 < z_min or o2 > z_max:
@@ -214,7 +217,7 @@ def ray_distance(o0, o1, o2, d0, d1, d2, world):
             t = _ray_box(o0, o1, o2, d0, d1, d2, world[row, 1], world[row, 2], world[row, 3], world[row, 4],
                          world[row, 5], world[row, 6])
         else:
-            t = _ray_cylinder(o0, o1, o2, d0, d1, d2, world[row, 1], world[row, 2], world[row, 4], world[row, 5],
+            t = _ray_cylinder(o0, o1, o2, d0, d1, d2, 1.0 / (d0 * d0 + d1 * d1), world[row, 1], world[row, 2], world[row, 4], world[row, 5],
                               world[row, 6])
         if t < best:
             best = t
@@ -225,7 +228,8 @@ def ray_distance(o0, o1, o2, d0, d1, d2, world):
 def cast_rays(o0, o1, o2, directions, world, row, best):
     """Lower ``best[ray]`` to the distance along each ray to obstacle ``row``, where it is nearer.
 
-    ``directions`` has shape (3, n_rays): unit directions in I, one row per component;
+    ``directions`` has shape (4, n_rays): unit directions in I, one row per component, and
+    in the fourth row 1 / (d0^2 + d1^2) (for the cylinders' quadratic);
     the rays start at (o0, o1, o2) in I. One loop per kind of obstacle, with no call in
     it, so that it compiles to SIMD code; the tests are those of :func:`ray_distance`.
     """
@@ -244,12 +248,14 @@ def cast_rays(o0, o1, o2, directions, world, row, best):
             best[ray] = min(best[ray], t)
     elif o2 < s1 or o2 > s2:  # a cylinder seen from above or below: side and caps
         for ray in range(n_rays):
-            t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, s0, s1,
+            t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], directions[3, ray],
+                              c0, c1, s0, s1,
                               s2)
             best[ray] = min(best[ray], t)
     else:  # from within its height: the side only (see _ray_cylinder), tested once outside the loop
         for ray in range(n_rays):
-            t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1,
+            t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
+                                   directions[3, ray], c0, c1,
                                    s0, s1, s2)
             best[ray] = min(best[ray], t)
     return best
