@@ -39,6 +39,7 @@ import numpy as np
 import quadawc
 from quadawc.scenarios import paper
 n = int(sys.argv[1]) if len(sys.argv) > 1 else %d
+mix = ("clip", "paper-static") if "%s" == "alternating" else ("clip",)
 rng = np.random.default_rng(0)
 base = paper(2, duration_s=15.0)
 scenarios = []
@@ -46,7 +47,7 @@ for i in range(n):
     angle = rng.uniform(0, 2 * np.pi)
     gust = quadawc.RectangularGust(float(rng.uniform(0, 3.0)), (float(np.cos(angle)), float(np.sin(angle)), 0.0),
                                    1.0, 3.0)
-    scenarios.append(dataclasses.replace(base, wind=(gust,), strategy=("clip", "paper-static")[i %% 2]))
+    scenarios.append(dataclasses.replace(base, wind=(gust,), strategy=mix[i %% len(mix)]))
 quadawc.simulate_batch(scenarios[:2])  # load the compiled kernel
 rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 t = time.perf_counter()
@@ -80,13 +81,16 @@ def main() -> None:
                      f"{c['sim_s'] / c['wall_s']:.0f}x", f"{c['wall_s'] / (c['sim_s'] * 1000) * 1e9:.0f}"])
     print(table(["case", "log", "ended", "simulated (s)", "wall (ms)", "real-time factor", "ns per control step"],
                 rows))
-    print("\n## Batch throughput (paper scenario, Case 2/3 alternating, random 0-3 N gusts, summary logging)\n")
-    rows = []
-    for n in [int(v) for v in args.sizes.split(",")]:
-        r = run_child(BATCH % n, {"NUMBA_CACHE_DIR": cache})
-        rows.append([n, f"{r['wall_s']:.3f}", r["vehicle_steps"], f"{r['vehicle_steps'] / r['wall_s']:.3e}",
-                     f"{r['rss_before_mb']:.0f}", f"{r['peak_rss_mb']:.0f}"])
-    print(table(["N", "wall (s)", "vehicle-steps", "vehicle-steps/s", "RSS before (MB)", "peak RSS (MB)"], rows))
+    for mix, title in (("alternating", "Case 2 (clip) and Case 3 (paper-static) alternating"),
+                       ("clip", "Case 2 (clip) only")):
+        print(f"\n## Batch throughput: paper scenario, {title}, random 0-3 N gusts, summary logging\n")
+        rows = []
+        for n in [int(v) for v in args.sizes.split(",")]:
+            r = run_child(BATCH % (n, mix), {"NUMBA_CACHE_DIR": cache})
+            rows.append([n, f"{r['wall_s']:.3f}", r["vehicle_steps"], f"{r['vehicle_steps'] / r['wall_s']:.3e}",
+                         f"{r['rss_before_mb']:.0f}", f"{r['peak_rss_mb']:.0f}"])
+        print(table(["N", "wall (s)", "vehicle-steps", "vehicle-steps/s", "RSS before (MB)", "peak RSS (MB)"],
+                    rows))
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ def _timed(function) -> float:
     return time.perf_counter() - start
 
 
-def batch_scenarios(n: int, obstacles: bool) -> list:
+def batch_scenarios(n: int, obstacles: bool, mix=("clip", "paper-static")) -> list:
     rng = np.random.default_rng(0)
     base = paper(2, duration_s=15.0)
     if not obstacles:
@@ -52,12 +52,12 @@ def batch_scenarios(n: int, obstacles: bool) -> list:
     for i in range(n):
         angle = rng.uniform(0, 2 * np.pi)
         gust = quadawc.RectangularGust(float(rng.uniform(0, 3.0)), (float(np.cos(angle)), float(np.sin(angle)), 0.0))
-        out.append(dataclasses.replace(base, wind=(gust,), strategy=("clip", "paper-static")[i % 2]))
+        out.append(dataclasses.replace(base, wind=(gust,), strategy=mix[i % len(mix)]))
     return out
 
 
-def quadawc_batch(n: int, obstacles: bool) -> dict:
-    scenarios = batch_scenarios(n, obstacles)
+def quadawc_batch(n: int, obstacles: bool, mix=("clip", "paper-static")) -> dict:
+    scenarios = batch_scenarios(n, obstacles, mix)
     quadawc.simulate_batch(scenarios[:2])
     start = time.perf_counter()
     results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=4096)
@@ -83,14 +83,14 @@ def main() -> None:
     rows = []
     for n in (1, 100, 1000):
         r = time_rotorpy_batch(n, 1.0, repeats=3)
-        q_world = quadawc_batch(n, obstacles=True)
-        q_free = quadawc_batch(n, obstacles=False)
-        rows.append([n, f"{r['vehicle_steps_per_s']:.3g}", f"{q_world['vehicle_steps_per_s']:.3g}",
-                     f"{q_free['vehicle_steps_per_s']:.3g}",
-                     f"{q_world['vehicle_steps_per_s'] / r['vehicle_steps_per_s']:.0f}x",
-                     f"{q_free['vehicle_steps_per_s'] / r['vehicle_steps_per_s']:.0f}x"])
-    print(table(["N", "RotorPy batched rk4 (torch)", "quadawc, paper scenario", "quadawc, obstacle-free",
-                 "ratio (paper)", "ratio (obstacle-free)"], rows))
+        runs = [quadawc_batch(n, obstacles=True), quadawc_batch(n, obstacles=True, mix=("clip",)),
+                quadawc_batch(n, obstacles=False)]
+        rows.append([n, f"{r['vehicle_steps_per_s']:.3g}"]
+                    + [f"{q['vehicle_steps_per_s']:.3g} ({q['vehicle_steps_per_s'] / r['vehicle_steps_per_s']:.0f}x)"
+                       for q in runs])
+    print(table(["N", "RotorPy batched rk4 (torch)", "quadawc, paper scenario, Cases 2/3 alternating",
+                 "quadawc, paper scenario, Case 2 only", "quadawc, obstacle-free, Cases 2/3"], rows))
+    print("\nIn parentheses: the ratio to RotorPy's batch in the same run.")
 
 
 if __name__ == "__main__":

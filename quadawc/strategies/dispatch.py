@@ -135,7 +135,7 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
                           memory, dynamic_rates, tilt, work, status, out_change, out_squared)
 
 
-@overload(allocate, jit_options={"error_model": "numpy"})
+@overload(allocate, jit_options={"error_model": "numpy"}, inline="always")
 def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
                        work, status, out_change, out_squared):
     """Compiled :func:`allocate`: the family's type picks the function, so only it is compiled."""
@@ -150,7 +150,16 @@ def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, u
     if strategy.instance_class is PaperFamily:
         def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
                   status, out_change, out_squared):
-            return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower,
-                                  upper, memory, dynamic_rates, tilt, work, status, out_change, out_squared)
+            # allocate_paper's branches, inlined: a call would count references to its ten arrays.
+            if strategy.code == PAPER_STATIC:
+                return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, work, status,
+                                             out_change, out_squared)
+            if strategy.code == DYNAMIC:
+                dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt, out_change, out_squared)
+                return 0.0
+            clip.allocate(nominal, vehicle, out_squared)
+            for i in range(4):
+                out_change[i] = 0.0
+            return 0.0
         return paper
     return None
