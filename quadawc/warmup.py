@@ -1,9 +1,9 @@
-"""Cold starts on two cores: a second process compiles a family's allocation function.
+"""Cold starts on two cores: a second process compiles the largest function of a family's kernel.
 
 Numba compiles on one core (under one lock per process). The closed loop
 (:func:`quadawc.simulator.run_kernel`) compiles its callees as it types them; the largest
-of them, the allocation function of the strategy family (:mod:`quadawc.strategies.dispatch`:
-the static AWC's exact loop solver, or the PX4 and Betaflight allocators), depends on
+of them for a strategy family (:mod:`quadawc.strategies.dispatch`: the static AWC's exact
+loop solver :func:`quadawc.awc.solve_static_awc_into`, or the PX4 and Betaflight allocators), depends on
 nothing the kernel compiles before it. So the first time a family's kernel is needed and
 its compiled code is not in the cache yet, :func:`before_first_run` starts a helper
 process (``python -m quadawc.warmup FAMILY``) that compiles that function into the cache
@@ -26,13 +26,15 @@ import threading
 import numpy as np
 
 from ._jit import CACHE_DIR
-from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack, allocate_paper
+from .awc import solve_static_awc_into
+from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from .vehicle import Vehicle
 
 __all__ = ["before_first_run", "after_first_run", "allocate_arguments", "FAMILIES"]
 
-#: The families by name, with the allocation function their kernel calls.
-FAMILIES = {"paper": (PaperFamily, allocate_paper), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
+#: The families by name, with the largest compiled function their kernel calls (not inlined):
+#: the static AWC's loop solver, and the flight-stack allocators.
+FAMILIES = {"paper": (PaperFamily, solve_static_awc_into), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
 
 _lock = threading.Lock()
 _seen: set[str] = set()
@@ -48,14 +50,15 @@ def _marker(name: str):
 
 
 def allocate_arguments(name: str) -> tuple:
-    """Arguments with the types the kernel passes to family ``name``'s allocation function."""
+    """Arguments with the types the kernel passes to family ``name``'s function in :data:`FAMILIES`."""
     vehicle = Vehicle().params()
     nominal, change, squared = np.zeros(4), np.zeros(4), np.zeros(4)
     work = np.zeros(WORK_SIZE)
     if name == "flight-stack":
         return (0, 0, nominal, vehicle, work, change, squared)
-    return (0, 0, nominal, vehicle, np.zeros(4), np.zeros((4, 4)), np.zeros(4), np.ones(4), np.zeros(4),
-            np.zeros(4), 1.0, work, np.zeros(8, dtype=np.int64), change, squared)
+    # solve_static_awc_into(nominal, gains, loop matrix, vehicle, lower, upper, work, status, out)
+    return (nominal, np.ones(4), np.zeros((4, 4)), vehicle, np.zeros(4), np.ones(4), work,
+            np.zeros(8, dtype=np.int64), change)
 
 
 def before_first_run(strategy) -> bool:

@@ -8,16 +8,17 @@ import sys
 import numba
 
 from quadawc import warmup
-from quadawc.strategies.dispatch import FlightStackFamily, PaperFamily, allocate_flight_stack, allocate_paper
+from quadawc.awc import solve_static_awc_into
+from quadawc.strategies.dispatch import FlightStackFamily, PaperFamily, allocate_flight_stack
 
 CHILD = r"""
 import json
 from quadawc import simulate
 from quadawc.scenarios import paper
-from quadawc.strategies.dispatch import allocate_paper
-simulate(paper(3, duration_s=0.01))  # compiles the kernel: it must find allocate_paper in the cache
-print(json.dumps({"hits": sum(allocate_paper.stats.cache_hits.values()),
-                  "misses": sum(allocate_paper.stats.cache_misses.values())}))
+from quadawc.awc import solve_static_awc_into as helper_compiled
+simulate(paper(3, duration_s=0.01))  # compiles the kernel: it must find the solver in the cache
+print(json.dumps({"hits": sum(helper_compiled.stats.cache_hits.values()),
+                  "misses": sum(helper_compiled.stats.cache_misses.values())}))
 """
 
 
@@ -37,7 +38,7 @@ def test_the_kernel_loads_the_helpers_allocation_function_from_the_cache(tmp_pat
 
 
 def test_argument_types_cover_both_families():
-    for name, function in (("paper", allocate_paper), ("flight-stack", allocate_flight_stack)):
+    for name, function in (("paper", solve_static_awc_into), ("flight-stack", allocate_flight_stack)):
         args = warmup.allocate_arguments(name)
         assert len(args) == function.py_func.__code__.co_argcount
         assert all(numba.typeof(a) is not None for a in args)

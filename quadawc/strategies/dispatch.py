@@ -20,7 +20,7 @@ from typing import NamedTuple
 from numba import types
 from numba.extending import overload
 
-from .._jit import jit
+from .._jit import inline_jit, jit
 from ..saturation import wrench_from_squared_speeds
 from . import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
 from ..awc import WORK_SIZE as _AWC_WORK_SIZE
@@ -55,10 +55,14 @@ def family(code: int, option: int) -> PaperFamily | FlightStackFamily:
     return PaperFamily(code, option)
 
 
-@jit
+@inline_jit
 def allocate_paper(code, option, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
                    work, status, out_change, out_squared):
-    """:func:`allocate` for :class:`PaperFamily`."""
+    """:func:`allocate` for :class:`PaperFamily`.
+
+    Inlined into the kernel: a call would count references to its ten arrays at every
+    step (atomic updates that cost more than clipping itself).
+    """
     residual = 0.0
     if code == PAPER_STATIC:
         residual = paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, work, status,
@@ -150,16 +154,7 @@ def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, u
     if strategy.instance_class is PaperFamily:
         def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
                   status, out_change, out_squared):
-            # allocate_paper's branches, inlined: a call would count references to its ten arrays.
-            if strategy.code == PAPER_STATIC:
-                return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, work, status,
-                                             out_change, out_squared)
-            if strategy.code == DYNAMIC:
-                dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt, out_change, out_squared)
-                return 0.0
-            clip.allocate(nominal, vehicle, out_squared)
-            for i in range(4):
-                out_change[i] = 0.0
-            return 0.0
+            return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower,
+                                  upper, memory, dynamic_rates, tilt, work, status, out_change, out_squared)
         return paper
     return None
