@@ -238,8 +238,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             rays[i, ray] = directions[ray, i]
     scan_body = np.empty((n_rays, 3))
     points = np.empty((n_rays, 3))
-    n_points = 0
-    n_inside = 0
+    n_points = np.int64(0)
+    n_inside = np.int64(0)
     rng = np.empty(1, dtype=np.int64)
     rng[0] = settings.seed % 2147483646 + 1
     filter_state = np.zeros((3, 4))
@@ -298,9 +298,10 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     saturated_steps = 0
     min_tilt_cosine = 1.0
     termination = 4  # TIMED_OUT unless something else happens first
-    rows = settings.log_every - settings.log_every  # 0, typed int64 (a literal 0 would compile _log_row twice)
+    # np.int64(0), not 0: a literal 0 would compile the callees that take these twice.
+    rows = np.int64(0)
     path_length = 0.0
-    step = 0
+    step = np.int64(0)
     time = 0.0
     distance = 0.0
     clearance = 0.0

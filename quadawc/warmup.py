@@ -1,19 +1,23 @@
-"""Cold starts on two cores: a second process compiles the largest function of a family's kernel.
+"""Cold starts on two cores: a helper process compiles part of the kernel's callees.
 
 Numba compiles on one core (under one lock per process). The closed loop
-(:func:`quadawc.simulator.run_kernel`) compiles its callees as it types them; the largest
-of them for a strategy family (:mod:`quadawc.strategies.dispatch`: the static AWC's exact
-loop solver :func:`quadawc.awc.solve_static_awc_into`, or the PX4 and Betaflight allocators), depends on
-nothing the kernel compiles before it. So the first time a family's kernel is needed and
-its compiled code is not in the cache yet, :func:`before_first_run` starts a helper
-process (``python -m quadawc.warmup FAMILY``) that compiles that function into the cache
-with the kernel's argument types, while this process compiles the rest of the kernel;
-when this process gets to the call, it loads the function from the cache instead of
-compiling it (or compiles it itself, if the helper is not done: the answer is the same
-either way, only the time differs).
+(:func:`quadawc.simulator.run_kernel`) compiles its callees as it types them. The first
+time a family's kernel is needed and it is not in the cache yet, :func:`before_first_run`
+splits that work between two processes:
 
-A marker file in the cache folder records that a family's kernel has been compiled, so
-that warm starts spawn nothing.
+* a helper (``python -m quadawc.warmup leaves``) compiles, into the cache, the callees
+  every family shares and the kernel reaches early (the range scan, the repulsive
+  velocity, the wind tabulation, the log row), with the kernel's argument types
+  (:func:`leaf_calls`);
+* meanwhile this process compiles the family's largest function, which the kernel
+  reaches late (:data:`FAMILIES`: the static AWC's loop solver, or the PX4 and
+  Betaflight allocators), then the kernel itself, which loads the helper's functions
+  from the cache instead of compiling them.
+
+If the helper is late, or its types do not match, the kernel compiles the function
+itself: the answer is the same either way, only the time differs. A marker file in the
+cache folder records that a family's kernel has been compiled, so that warm starts
+spawn nothing.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from .awc import solve_static_awc_into
 from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from .vehicle import Vehicle
 
-__all__ = ["before_first_run", "after_first_run", "allocate_arguments", "FAMILIES"]
+__all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_calls", "FAMILIES"]
 
 #: The families by name, with the largest compiled function their kernel calls (not inlined):
 #: the static AWC's loop solver, and the flight-stack allocators.
@@ -75,10 +79,13 @@ def before_first_run(strategy) -> bool:
         if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0") or _marker(name).exists():
             return True
         try:
-            _helpers.append(subprocess.Popen([sys.executable, "-m", "quadawc.warmup", name],
+            _helpers.append(subprocess.Popen([sys.executable, "-m", "quadawc.warmup", "leaves"],
                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         except OSError:  # no process to spare: this process compiles everything itself
             pass
+        # Meanwhile this process compiles the family's largest function, which the kernel
+        # reaches late; then the kernel, which finds the helper's callees in the cache.
+        FAMILIES[name][1](*allocate_arguments(name))
     return True
 
 
@@ -96,13 +103,45 @@ def after_first_run(strategy) -> None:
             _helpers.remove(helper)
 
 
+def leaf_calls() -> list:
+    """(function, arguments) for the kernel's compiled callees that every family shares, with its types.
+
+    The kernel reaches these early as it compiles; the helper compiles them meanwhile.
+    """
+    from .guidance import repulsive_velocity
+    from .scenarios import paper
+    from .sensor import scan
+    from .simulator import WIND_BLOCK, _log_row, N_COLUMNS, pack
+    from .awc import loop_matrix
+    from .wind import tabulate_wind
+
+    (_, _, _, _, guidance, directions, world, wind_table, wind_series, settings, _) = pack(paper(3, duration_s=0.01), 1)
+    n = directions.shape[0]
+    v3, v4, v8 = np.zeros(3), np.zeros(4), np.zeros(8)
+    return [
+        (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.sensor_range, settings.noise_std, world,
+                np.ones(1, dtype=np.int64), np.zeros((n, 3)))),
+        (repulsive_velocity, (np.zeros((n, 3)), np.int64(0), np.zeros(3), np.eye(3), guidance, np.zeros(3))),
+        (tabulate_wind, (np.int64(0), settings.control_step, settings.substeps, wind_table, wind_series,
+                         np.zeros((WIND_BLOCK * settings.substeps, 3)))),
+        (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
+        (_log_row, (np.zeros((1, N_COLUMNS)), np.int64(0), 0.0, np.zeros(12), v4, np.zeros(4), v8, np.zeros(4), 0.0,
+                    np.zeros(4), np.zeros(4), np.zeros((3, 4)), v3, np.zeros(3), np.zeros(3), np.zeros(3),
+                    np.zeros(3), np.zeros(3), np.zeros(3), np.int64(0), np.int64(0), np.zeros(3), 0.0, 0.0)),
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Compile family ``argv[0]``'s allocation function into the cache."""
+    """``leaves``: compile the kernel's shared callees; a family name: compile its function in :data:`FAMILIES`."""
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1 or argv[0] not in FAMILIES:
-        print(f"usage: python -m quadawc.warmup {{{','.join(FAMILIES)}}}", file=sys.stderr)
+    if len(argv) != 1 or argv[0] not in (*FAMILIES, "leaves"):
+        print(f"usage: python -m quadawc.warmup {{{','.join((*FAMILIES, 'leaves'))}}}", file=sys.stderr)
         return 2
-    FAMILIES[argv[0]][1](*allocate_arguments(argv[0]))
+    if argv[0] == "leaves":
+        for function, args in leaf_calls():
+            function(*args)
+    else:
+        FAMILIES[argv[0]][1](*allocate_arguments(argv[0]))
     return 0
 
 
