@@ -34,7 +34,7 @@ print(json.dumps(out))
 """
 
 BATCH = r"""
-import json, resource, sys, time, dataclasses
+import json, math, resource, sys, time, dataclasses
 import numpy as np
 import quadawc
 from quadawc.scenarios import paper
@@ -50,9 +50,11 @@ for i in range(n):
     scenarios.append(dataclasses.replace(base, wind=(gust,), strategy=mix[i %% len(mix)]))
 quadawc.simulate_batch(scenarios[:2])  # load the compiled kernel
 rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-t = time.perf_counter()
-results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=2048)
-wall = time.perf_counter() - t
+wall = math.inf
+for _ in range(3 if n <= 1000 else 1):  # best of three (one run for N = 10000)
+    t = time.perf_counter()
+    results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=2048)
+    wall = min(wall, time.perf_counter() - t)
 steps = sum(round(r.duration_s * 1000) + 1 for r in results)
 print(json.dumps({"n": n, "wall_s": wall, "vehicle_steps": steps, "peak_rss_mb": resource.getrusage(
     resource.RUSAGE_SELF).ru_maxrss / 1024, "rss_before_mb": rss_before / 1024,
