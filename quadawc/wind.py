@@ -518,32 +518,13 @@ def _analytic_scale(time, kind, start, end):
     return 0.0
 
 
-@inline_jit
-def component_force(time, table, row, series, out):
-    """Add the force of wind model ``row`` of ``table`` at ``time`` (s) to ``out`` (N, in I)."""
-    kind = int(table[row, 0])
-    if kind == SAMPLED:
-        first, count = int(table[row, 1]), int(table[row, 2])
-        if count == 0:
-            return
-        k, nxt, fraction = _sample_position(time, table[row, 4], table[row, 3], count)
-        for i in range(3):
-            out[i] += (1.0 - fraction) * series[first + k, i] + fraction * series[first + nxt, i]
-        return
-    scale = _analytic_scale(time, kind, table[row, 4], table[row, 5])
-    out[0] += scale * table[row, 1]
-    out[1] += scale * table[row, 2]
-    out[2] += scale * table[row, 3]
-
-
-@inline_jit
+@jit
 def wind_force(time, table, series, out):
-    """Total wind force at ``time`` (s), in I (N), from the kernel's wind table and samples."""
-    out[0] = 0.0
-    out[1] = 0.0
-    out[2] = 0.0
-    for row in range(table.shape[0]):
-        component_force(time, table, row, series, out)
+    """Total wind force at ``time`` (s), in I (N), from the kernel's wind table and samples.
+
+    :func:`tabulate_wind` for one time (``(1 + 0) * time`` is ``time`` exactly).
+    """
+    tabulate_wind(1, time, 1, table, series, out.reshape((1, 3)))
     return out
 
 
