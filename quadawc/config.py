@@ -16,7 +16,6 @@ the file and the field.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 import types
 import typing

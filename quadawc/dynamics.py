@@ -34,7 +34,6 @@ __all__ = [
     "euler_rate_matrix_trig",
     "euler_rates",
     "wrench_derivative",
-    "wrench_derivative_trig",
     "state_derivative",
     "derivative",
 ]
@@ -122,17 +121,10 @@ def wrench_derivative(state, wrench, force, vehicle, out):
     out : ndarray
     """
     phi, theta, psi = state[6], state[7], state[8]
-    return wrench_derivative_trig(state, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta),
-                                  math.sin(psi), math.cos(psi), wrench, force, vehicle, out)
-
-
-@inline_jit
-def wrench_derivative_trig(state, sf, cf, st, ct, sp, cp, wrench, force, vehicle, out):
-    """:func:`wrench_derivative` given the sines and cosines of the state's phi, theta, psi."""
     d = state_derivative(
-        (state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8], state[9],
-         state[10], state[11]), sf, cf, st, ct, sp, cp, wrench[0], wrench[1], wrench[2], wrench[3], force[0],
-        force[1], force[2], vehicle)
+        (state[0], state[1], state[2], state[3], state[4], state[5], phi, theta, psi, state[9], state[10],
+         state[11]), math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.sin(psi), math.cos(psi),
+        wrench[0], wrench[1], wrench[2], wrench[3], force[0], force[1], force[2], vehicle)
     for i in range(STATE_SIZE):
         out[i] = d[i]
     return out

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 from .plots import plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories, plot_velocities
-from .scenario import Gains, Scenario
+from .scenario import Gains
 from .scenarios import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 from .runner import simulate
 from .simulator import Result

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._jit import inline_jit, jit
+from ._jit import jit
 from .actuators import has_motor_dynamics, motor_step, reachable_squared_speeds
 from .awc import loop_matrix
 from .control import (

@@ -5,7 +5,8 @@ model is a frozen dataclass with ``encode(duration_s) -> (row, series)``: one ro
 ``[kind, p0, ..., p6]`` of the table the compiled kernel evaluates with
 :func:`wind_force`, and, for models that are sampled in time (turbulence), an array of
 force samples (n, 3) (else None). The force of several models adds up. A new model adds
-a dataclass here and, if it is not sampled, a branch in :func:`component_force`.
+a dataclass here and, if it is not sampled, a branch in :func:`_analytic_scale`. The
+closed loop reads the wind from blocks of steps (:func:`tabulate_wind`).
 
 A sampled row is ``[SAMPLED, first_sample, n_samples, sample_step_s, start_s, 0, 0, 0]``:
 the force is interpolated linearly between samples ``first_sample + k`` of the series at

@@ -96,7 +96,7 @@ def main() -> None:
                     times[key][name].append(time.perf_counter() - start)
                     steps[key, name] = round(result.duration_s / result.scenario.simulation.control_step_s) + 1
                     paths[key, name] = result.path_length_m
-        print(f"\n| flight | new ns/step (median) | base ns/step (median) | new/base (best) | paths new, base (m) |")
+        print("\n| flight | new ns/step (median) | base ns/step (median) | new/base (best) | paths new, base (m) |")
         print("|---|---|---|---|---|")
         for key, runs in times.items():
             best = {n: min(v) / steps[key, n] * 1e9 for n, v in runs.items()}
