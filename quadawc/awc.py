@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import jit
-from .saturation import saturate_wrench_within, squared_speeds_from_wrench, wrench_from_squared_speeds
+from ._jit import inline_jit, jit
+from .saturation import inverse_mixer, mixer, saturate
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "awc_residual", "WORK_SIZE"]
 
@@ -50,92 +50,90 @@ def loop_matrix(gains, out):
     return out
 
 
+# Offsets into the float workspace of solve_static_awc_into: indices, not views, because a
+# view of an array, like an array passed to a compiled function with loops, costs atomic
+# reference counting at every call (most of a saturated control step's time, before).
+_Q_NOM = 0  # q_nom (4)
+_Q = 4  # q, the solution in a region (4)
+_RHS = 8  # right-hand side of the region's system (4)
+_SYSTEM = 12  # the region's 4x4 matrix, row by row (16)
+
+#: Size of the float workspace :func:`solve_static_awc_into` needs.
+WORK_SIZE = 28
+
+
+@inline_jit
+def _region_of(q, lower, upper):
+    """Region of a squared speed: -1 below ``lower``, 0 inside, +1 above ``upper``."""
+    if q < lower:
+        return -1
+    if q > upper:
+        return 1
+    return 0
+
+
+@inline_jit
+def _agrees(q, region, lower, upper, tolerance):
+    """Whether ``q`` lies in ``region`` (within ``tolerance``)."""
+    if region == -1:
+        return not q > lower + tolerance
+    if region == 1:
+        return not q < upper - tolerance
+    return not (q < lower - tolerance or q > upper + tolerance)
+
+
 @jit
-def _solve4(a, b, out):
-    """Solve the 4x4 system a x = b by Gaussian elimination with partial pivoting (a, b overwritten)."""
+def _solve_region(status, offset, g, lower, upper, work):
+    """Solve (I + G D) q = q_nom + G r for the region ``status[offset:offset + 4]``, into work[_Q:_Q + 4].
+
+    Gaussian elimination with partial pivoting, in ``work``. Returns False if the
+    system is singular.
+    """
+    for i in range(4):
+        acc = work[_Q_NOM + i]
+        for j in range(4):
+            region = status[offset + j]
+            d = 1.0 if region != 0 else 0.0
+            work[_SYSTEM + 4 * i + j] = (1.0 if i == j else 0.0) + g[i, j] * d
+            if region == 1:
+                acc += g[i, j] * upper[j]
+            elif region == -1:
+                acc += g[i, j] * lower[j]
+        work[_RHS + i] = acc
+    a, b = _SYSTEM, _RHS
     for col in range(4):
         pivot = col
         for row in range(col + 1, 4):
-            if abs(a[row, col]) > abs(a[pivot, col]):
+            if abs(work[a + 4 * row + col]) > abs(work[a + 4 * pivot + col]):
                 pivot = row
-        if a[pivot, col] == 0.0:
+        if work[a + 4 * pivot + col] == 0.0:
             return False
         if pivot != col:
             for j in range(4):
-                a[col, j], a[pivot, j] = a[pivot, j], a[col, j]
-            b[col], b[pivot] = b[pivot], b[col]
+                work[a + 4 * col + j], work[a + 4 * pivot + j] = work[a + 4 * pivot + j], work[a + 4 * col + j]
+            work[b + col], work[b + pivot] = work[b + pivot], work[b + col]
         for row in range(col + 1, 4):
-            factor = a[row, col] / a[col, col]
+            factor = work[a + 4 * row + col] / work[a + 4 * col + col]
             for j in range(col, 4):
-                a[row, j] -= factor * a[col, j]
-            b[row] -= factor * b[col]
+                work[a + 4 * row + j] -= factor * work[a + 4 * col + j]
+            work[b + row] -= factor * work[b + col]
     for row in range(3, -1, -1):
-        acc = b[row]
+        acc = work[b + row]
         for j in range(row + 1, 4):
-            acc -= a[row, j] * out[j]
-        out[row] = acc / a[row, row]
+            acc -= work[a + 4 * row + j] * work[_Q + j]
+        work[_Q + row] = acc / work[a + 4 * row + row]
     return True
 
 
-@jit
-def _classify(q, lower, upper, status):
-    """Region of each squared speed: -1 below ``lower``, 0 inside, +1 above ``upper``."""
-    for i in range(4):
-        if q[i] < lower[i]:
-            status[i] = -1
-        elif q[i] > upper[i]:
-            status[i] = 1
-        else:
-            status[i] = 0
-
-
-@jit
-def _solve_region(status, q_nom, g, lower, upper, system, rhs, out):
-    """Solve (I + G D) q = q_nom + G r for the region ``status`` (``system``, ``rhs``: scratch)."""
-    for i in range(4):
-        acc = q_nom[i]
-        for j in range(4):
-            d = 1.0 if status[j] != 0 else 0.0
-            system[i, j] = (1.0 if i == j else 0.0) + g[i, j] * d
-            if status[j] == 1:
-                acc += g[i, j] * upper[j]
-            elif status[j] == -1:
-                acc += g[i, j] * lower[j]
-        rhs[i] = acc
-    return _solve4(system, rhs, out)
-
-
-@jit
-def _consistent(q, status, lower, upper, tolerance):
-    for i in range(4):
-        if status[i] == -1 and q[i] > lower[i] + tolerance:
-            return False
-        if status[i] == 1 and q[i] < upper[i] - tolerance:
-            return False
-        if status[i] == 0 and (q[i] < lower[i] - tolerance or q[i] > upper[i] + tolerance):
-            return False
-    return True
-
-
-@jit
-def awc_residual(nominal, awc, gains, vehicle, lower, upper, work):
-    """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m); ``work``: (12,) scratch."""
-    total = work[0:4]
-    squared = work[4:8]
-    delivered = work[8:12]
-    for i in range(4):
-        total[i] = nominal[i] + awc[i]
-    saturate_wrench_within(total, vehicle, lower, upper, squared, delivered)
-    worst = 0.0
-    for i in range(4):
-        r = abs(awc[i] + gains[i] * (total[i] - delivered[i]))
-        if r > worst:
-            worst = r
-    return worst
-
-
-#: Size of the float workspace :func:`solve_static_awc_into` needs.
-WORK_SIZE = 48
+@inline_jit
+def awc_residual(nominal, awc, gains, vehicle, lower, upper):
+    """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m)."""
+    t0, t1, t2, t3 = nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3]
+    q0, q1, q2, q3 = inverse_mixer(t0, t1, t2, t3, vehicle)
+    d0, d1, d2, d3 = mixer(saturate(q0, lower[0], upper[0]), saturate(q1, lower[1], upper[1]),
+                           saturate(q2, lower[2], upper[2]), saturate(q3, lower[3], upper[3]), vehicle)
+    return max(abs(awc[0] + gains[0] * (t0 - d0)), abs(awc[1] + gains[1] * (t1 - d1)),
+               abs(awc[2] + gains[2] * (t2 - d2)), abs(awc[3] + gains[3] * (t3 - d3)), 0.0)
 
 
 @jit
@@ -157,7 +155,7 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, work, status
     vehicle : VehicleParams
     lower, upper : ndarray, shape (4,)
         Bounds of the squared propeller speeds ((rad/s)^2).
-    work : ndarray, shape (WORK_SIZE,)
+    work : ndarray, shape (WORK_SIZE,) or longer
         Float scratch space.
     status : ndarray of int64, shape (8,)
         Integer scratch space; its first four entries carry the solution's region to the
@@ -172,62 +170,65 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, work, status
         loop has no solution (it always has one for positive gains, see
         :func:`quadawc.design.loop_well_posed`).
     """
-    q_nom = work[0:4]
-    q = work[4:8]
-    rhs = work[8:12]
-    excess = work[12:16]
-    deadzone_wrench = work[16:20]
-    system = work[20:36].reshape((4, 4))
-    region = status[0:4]
-    new_region = status[4:8]
-    squared_speeds_from_wrench(nominal, vehicle, q_nom)
+    work[_Q_NOM], work[_Q_NOM + 1], work[_Q_NOM + 2], work[_Q_NOM + 3] = inverse_mixer(
+        nominal[0], nominal[1], nominal[2], nominal[3], vehicle)
     # A feasible nominal command needs no AWC: u_A = 0 solves the loop, and the solution is unique.
     feasible = True
     for i in range(4):
-        if q_nom[i] < lower[i] or q_nom[i] > upper[i]:
+        if work[_Q_NOM + i] < lower[i] or work[_Q_NOM + i] > upper[i]:
             feasible = False
     if feasible:
         for i in range(4):
             out[i] = 0.0
-            region[i] = 0
+            status[i] = 0
         return 0.0
     # First guess: the region of the last call if it was a saturated one (the caller keeps
     # ``status`` between control steps), else that of the nominal command. The guess only
     # changes how fast the iteration ends, not its answer.
     warm = False
     for i in range(4):
-        if region[i] != 0:
+        if status[i] != 0:
             warm = True
     if not warm:
-        _classify(q_nom, lower, upper, region)
+        for i in range(4):
+            status[i] = _region_of(work[_Q_NOM + i], lower[i], upper[i])
     tolerance = 1e-9 * vehicle.max_squared_speed
     found = False
     for _ in range(8):
-        if not _solve_region(region, q_nom, g, lower, upper, system, rhs, q):
+        if not _solve_region(status, 0, g, lower, upper, work):
             break
-        if _consistent(q, region, lower, upper, tolerance):
+        consistent = True
+        for i in range(4):
+            if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
+                consistent = False
+        if consistent:
             found = True
             break
-        _classify(q, lower, upper, new_region)
-        region[:] = new_region
+        for i in range(4):  # the regions the solution fell in, as the next guess
+            status[4 + i] = _region_of(work[_Q + i], lower[i], upper[i])
+        for i in range(4):
+            status[i] = status[4 + i]
     if not found:
         for code in range(81):
             c = code
             for i in range(4):
-                region[i] = c % 3 - 1
+                status[i] = c % 3 - 1
                 c //= 3
-            if _solve_region(region, q_nom, g, lower, upper, system, rhs, q) and _consistent(
-                q, region, lower, upper, tolerance
-            ):
-                found = True
-                break
+            if _solve_region(status, 0, g, lower, upper, work):
+                consistent = True
+                for i in range(4):
+                    if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
+                        consistent = False
+                if consistent:
+                    found = True
+                    break
     # u_A = -K Dz(u_nom + u_A) = -K M (q - clip(q)): exactly zero where nothing saturates.
-    for i in range(4):
-        excess[i] = q[i] - min(max(q[i], lower[i]), upper[i])
-    wrench_from_squared_speeds(excess, vehicle, deadzone_wrench)
-    for i in range(4):
-        out[i] = -gains[i] * deadzone_wrench[i]
-    return awc_residual(nominal, out, gains, vehicle, lower, upper, work[36:48])
+    e = (work[_Q] - min(max(work[_Q], lower[0]), upper[0]), work[_Q + 1] - min(max(work[_Q + 1], lower[1]), upper[1]),
+         work[_Q + 2] - min(max(work[_Q + 2], lower[2]), upper[2]),
+         work[_Q + 3] - min(max(work[_Q + 3], lower[3]), upper[3]))
+    d0, d1, d2, d3 = mixer(e[0], e[1], e[2], e[3], vehicle)
+    out[0], out[1], out[2], out[3] = -gains[0] * d0, -gains[1] * d1, -gains[2] * d2, -gains[3] * d3
+    return awc_residual(nominal, out, gains, vehicle, lower, upper)
 
 
 @jit

@@ -18,6 +18,8 @@ from ._jit import inline_jit, jit
 __all__ = [
     "saturate",
     "deadzone",
+    "inverse_mixer",
+    "mixer",
     "squared_speeds_from_wrench",
     "wrench_from_squared_speeds",
     "saturate_wrench",
@@ -43,37 +45,39 @@ def deadzone(value, lower, upper):
 
 
 @inline_jit
-def squared_speeds_from_wrench(wrench, vehicle, out):
-    """Inverse mixer, eq. (63): squared propeller speeds ((rad/s)^2) from [T, tau1, tau2, tau3].
+def inverse_mixer(thrust, tau1, tau2, tau3, vehicle):
+    """Eq. (63) on scalars: the squared propeller speeds ((rad/s)^2) of [T, tau1, tau2, tau3], a 4-tuple.
 
-    Writes into ``out`` (shape (4,)) and returns it. The result may be negative or exceed
-    ``w_max^2``: it is what the command asks of the propellers.
+    The result may be negative or exceed ``w_max^2``: it is what the command asks of the
+    propellers.
     """
-    t = wrench[0] / (4.0 * vehicle.thrust_coefficient)
-    r = wrench[1] / (4.0 * vehicle.thrust_coefficient * vehicle.arm_length)
-    p = wrench[2] / (4.0 * vehicle.thrust_coefficient * vehicle.arm_length)
-    y = wrench[3] / (4.0 * vehicle.drag_coefficient)
-    out[0] = t + r + p + y
-    out[1] = t - r + p - y
-    out[2] = t - r - p + y
-    out[3] = t + r - p - y
+    t = thrust / (4.0 * vehicle.thrust_coefficient)
+    r = tau1 / (4.0 * vehicle.thrust_coefficient * vehicle.arm_length)
+    p = tau2 / (4.0 * vehicle.thrust_coefficient * vehicle.arm_length)
+    y = tau3 / (4.0 * vehicle.drag_coefficient)
+    return t + r + p + y, t - r + p - y, t - r - p + y, t + r - p - y
+
+
+@inline_jit
+def mixer(s1, s2, s3, s4, vehicle):
+    """Eqs. (4), (7), (64) on scalars: [T, tau1, tau2, tau3] of the squared propeller speeds, a 4-tuple."""
+    k = vehicle.thrust_coefficient
+    kl = k * vehicle.arm_length
+    b = vehicle.drag_coefficient
+    return k * (s1 + s2 + s3 + s4), kl * (s1 - s2 - s3 + s4), kl * (s1 + s2 - s3 - s4), b * (s1 - s2 + s3 - s4)
+
+
+@inline_jit
+def squared_speeds_from_wrench(wrench, vehicle, out):
+    """Inverse mixer, eq. (63) (:func:`inverse_mixer`), of the wrench array into ``out`` (shape (4,))."""
+    out[0], out[1], out[2], out[3] = inverse_mixer(wrench[0], wrench[1], wrench[2], wrench[3], vehicle)
     return out
 
 
 @inline_jit
 def wrench_from_squared_speeds(squared, vehicle, out):
-    """Mixer, eqs. (4), (7), (64): [T, tau1, tau2, tau3] from squared propeller speeds.
-
-    Writes into ``out`` (shape (4,)) and returns it.
-    """
-    k = vehicle.thrust_coefficient
-    kl = k * vehicle.arm_length
-    b = vehicle.drag_coefficient
-    s1, s2, s3, s4 = squared[0], squared[1], squared[2], squared[3]
-    out[0] = k * (s1 + s2 + s3 + s4)
-    out[1] = kl * (s1 - s2 - s3 + s4)
-    out[2] = kl * (s1 + s2 - s3 - s4)
-    out[3] = b * (s1 - s2 + s3 - s4)
+    """Mixer, eqs. (4), (7), (64) (:func:`mixer`), of the squared speeds into ``out`` (shape (4,))."""
+    out[0], out[1], out[2], out[3] = mixer(squared[0], squared[1], squared[2], squared[3], vehicle)
     return out
 
 
