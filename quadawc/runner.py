@@ -17,7 +17,6 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from . import warmup
 from .scenario import Scenario
 from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, pack, run_kernel
 
@@ -31,6 +30,8 @@ def _fly(scenario: Scenario, log) -> Result:
     settings = args[-2]
     data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
     metrics = np.empty(N_METRICS)
+    from . import warmup  # here, not at the top: python -m quadawc.warmup then runs it fresh as __main__
+
     first = warmup.before_first_run(args[-1])
     run_kernel(*args, data, metrics)
     if first:
