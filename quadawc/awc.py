@@ -193,35 +193,32 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, work, status
         for i in range(4):
             status[i] = _region_of(work[_Q_NOM + i], lower[i], upper[i])
     tolerance = 1e-9 * vehicle.max_squared_speed
-    found = False
-    for _ in range(8):
-        if not _solve_region(status, 0, g, lower, upper, work):
-            break
-        consistent = True
-        for i in range(4):
-            if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
-                consistent = False
-        if consistent:
-            found = True
-            break
-        for i in range(4):  # the regions the solution fell in, as the next guess
-            status[4 + i] = _region_of(work[_Q + i], lower[i], upper[i])
-        for i in range(4):
-            status[i] = status[4 + i]
-    if not found:
-        for code in range(81):
-            c = code
+    # Attempts 0-7: the active-set iteration from the guess; then, if it did not settle or
+    # met a singular system, attempts 8-88: each of the 81 regions in turn.
+    attempt = 0
+    while attempt < 8 + 81:
+        if attempt >= 8:
+            c = attempt - 8
             for i in range(4):
                 status[i] = c % 3 - 1
                 c //= 3
-            if _solve_region(status, 0, g, lower, upper, work):
-                consistent = True
-                for i in range(4):
-                    if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
-                        consistent = False
-                if consistent:
-                    found = True
-                    break
+        solved = _solve_region(status, 0, g, lower, upper, work)
+        if solved:
+            consistent = True
+            for i in range(4):
+                if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
+                    consistent = False
+            if consistent:
+                break
+        if attempt < 8:
+            if not solved:
+                attempt = 8
+                continue
+            for i in range(4):  # the regions the solution fell in, as the next guess
+                status[4 + i] = _region_of(work[_Q + i], lower[i], upper[i])
+            for i in range(4):
+                status[i] = status[4 + i]
+        attempt += 1
     # u_A = -K Dz(u_nom + u_A) = -K M (q - clip(q)): exactly zero where nothing saturates.
     e = (work[_Q] - min(max(work[_Q], lower[0]), upper[0]), work[_Q + 1] - min(max(work[_Q + 1], lower[1]), upper[1]),
          work[_Q + 2] - min(max(work[_Q + 2], lower[2]), upper[2]),
