@@ -26,7 +26,7 @@ __all__ = ["simulate", "simulate_batch"]
 def _fly(scenario: Scenario, log) -> Result:
     """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
     log_every, logging = _resolve_log(scenario, log)
-    args = pack(scenario, log_every)
+    args = pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
     data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
     metrics = np.empty(N_METRICS)
@@ -80,7 +80,8 @@ def simulate_batch(
         workers = os.cpu_count() or 1
     elif isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: expected a positive integer, got {workers!r}")
-    _resolve_log(scenarios[0], log) if scenarios else None  # a bad ``log`` fails before any flight
+    if scenarios:
+        _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
     results: list[Result] = []
     if not scenarios:
         return results
