@@ -80,11 +80,10 @@ def simulate_batch(
         workers = os.cpu_count() or 1
     elif isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: expected a positive integer, got {workers!r}")
-    if scenarios:
-        _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
-    results: list[Result] = []
     if not scenarios:
-        return results
+        return []
+    _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
+    results: list[Result] = []
     threads = min(workers, len(scenarios))
     pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="quadawc") if threads > 1 else None
     try:

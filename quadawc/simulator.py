@@ -140,8 +140,6 @@ class SimulationParams(NamedTuple):
     goal_tolerance: float  # m
     log_every: int
     saturation: bool
-    strategy: int  # code of quadawc.strategies.STRATEGIES
-    strategy_option: int
     sensor_range: float  # m
     noise_std: float  # m
     seed: int
@@ -195,8 +193,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     vehicle : VehicleParams
     gains : ControlParams
     guidance : GuidanceParams
-    directions : ndarray, shape (n_rays, 3)
-        Sensor ray directions in B.
+    directions : ndarray, shape (3, n_rays)
+        Sensor ray directions in B, one row per component (the scan's layout).
     world : ndarray, shape (n_obstacles, 8)
     wind_table : ndarray, shape (n_wind, 8)
     wind_series : ndarray, shape (n_samples, 3)
@@ -231,11 +229,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     body_rates = state[9:12].copy()
     rotation = np.empty((3, 3))
     q_matrix = np.empty((3, 3))
-    n_rays = directions.shape[0]
-    rays = np.empty((3, n_rays))  # the scan wants one row per component
-    for ray in range(n_rays):
-        for i in range(3):
-            rays[i, ray] = directions[ray, i]
+    n_rays = directions.shape[1]
     scan_body = np.empty((n_rays, 3))
     points = np.empty((n_rays, 3))
     n_points = np.int64(0)
@@ -276,8 +270,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     awc_status = np.zeros(8, dtype=np.int64)
     lower = np.zeros(4)
     upper = np.full(4, vehicle.max_squared_speed)
-    rate_aware = settings.strategy == PAPER_STATIC and settings.strategy_option == 1
-    dynamic = settings.strategy == DYNAMIC
+    rate_aware = strategy.code == PAPER_STATIC and strategy.option == 1
+    dynamic = strategy.code == DYNAMIC
     aw_state = np.zeros(4)  # the dynamic AWC's x_aw: (W, omega1, omega2, omega3) mismatch
     seen_rates = np.empty(3)
     lost_squared = np.empty(4)
@@ -316,7 +310,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         euler_rate_matrix_trig(sf, cf, st, ct, q_matrix)
         # Sensor: points in B, registered in I with the pose at the scan.
         if step % settings.sensor_every == 0:
-            n_points = scan(position, rotation, rays, settings.sensor_range, settings.noise_std,
+            n_points = scan(position, rotation, directions, settings.sensor_range, settings.noise_std,
                             world, rng, scan_body)
             for j in range(n_points):
                 for i in range(3):
@@ -368,7 +362,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             if rate_aware:
                 reachable_squared_speeds(motor_speeds, vehicle, h, lower, upper)
             squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
-            if settings.strategy == CLIP:  # the common case, without the dispatcher's call
+            if strategy.code == CLIP:  # the common case, without the dispatcher's call
                 for i in range(4):
                     squared_cmd[i] = nominal_squared[i]
                     awc[i] = 0.0
@@ -456,10 +450,9 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                 for i in range(4):
                     squared[i] = motor_speeds[i] * motor_speeds[i]
                 wrench_from_squared_speeds(squared, vehicle, delivered)
-            if sub > 0:  # the first substep's wind is the step's, read above
+            if sub > 0:  # the first substep's wind and attitude trig are the step's, known above
                 for i in range(3):
                     wind[i] = wind_block[block_row + sub, i]
-            if sub > 0:  # the first substep starts from the step's state, whose trig is known
                 sf, cf = math.sin(state[6]), math.cos(state[6])
                 st, ct = math.sin(state[7]), math.cos(state[7])
                 sp, cp = math.sin(state[8]), math.cos(state[8])
@@ -607,7 +600,7 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
         h, sim.integration_substeps, int(math.ceil(sim.duration_s / h - 1e-9)),
         sim.steps_per(scenario.guidance.rate_hz, "guidance.rate_hz"),
         sim.steps_per(scenario.sensor.rate_hz, "sensor.rate_hz"), sim.goal_tolerance_m, log_every,
-        scenario.saturation, STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].option,
+        scenario.saturation,
         float(scenario.sensor.range_m),
         float(scenario.sensor.range_noise_std_m), int(scenario.sensor.seed),
     )
@@ -635,7 +628,7 @@ def pack(scenario: Scenario, log_every: int | None = None):
     initial[0:3] = scenario.start_m
     return (
         initial, np.array(scenario.destination_m), scenario.vehicle.params(), gains, guidance,
-        scenario.sensor.directions().copy(), encode_world(scenario.obstacles),
+        np.ascontiguousarray(scenario.sensor.directions().T), encode_world(scenario.obstacles),
         *encode_wind(scenario.wind, scenario.simulation.duration_s),
         _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
         family(STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].option),

@@ -116,7 +116,7 @@ def leaf_calls() -> list:
     from .wind import tabulate_wind
 
     (_, _, _, _, guidance, directions, world, wind_table, wind_series, settings, _) = pack(paper(3, duration_s=0.01), 1)
-    n = directions.shape[0]
+    n = directions.shape[1]
     v3, v4, v8 = np.zeros(3), np.zeros(4), np.zeros(8)
     return [
         (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.sensor_range, settings.noise_std, world,
