@@ -339,11 +339,13 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             gamma_d,
         )
         if step == 0:
-            gamma_memory[:] = gamma_d
+            for i in range(3):  # element by element: a slice copy compiles Numba's shape-error formatting (~1.5 s)
+                gamma_memory[i] = gamma_d[i]
         filtered_derivative(gamma_d, gamma_memory, gains.differentiator_gain, h, gamma_d_dot)
         desired_body_rate(q_matrix, attitude, gamma_d, gamma_d_dot, gains.k_gamma, omega_d)
         if step == 0:
-            omega_memory[:] = omega_d
+            for i in range(3):
+                omega_memory[i] = omega_d[i]
         filtered_derivative(omega_d, omega_memory, gains.differentiator_gain, h, omega_d_dot)
         # Attitude (11) and thrust (12) control, nominal parts.
         attitude_control(seen_rates, omega_d, omega_d_dot, vehicle, gains.k_omega, tau_beta, tau_c)
