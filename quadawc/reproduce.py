@@ -98,27 +98,56 @@ def format_table1(table: dict) -> str:
 
 
 def write_paper_outputs(results: dict[int, Result], out: Path, *, time_series_format: str = "parquet",
-                        suffix: str = "") -> dict:
-    """Write table1.json/.md, Figures 6-14 and each case's time series into ``out``."""
+                        suffix: str = "", workers: int | None = None) -> dict:
+    """Write table1.json/.md, Figures 6-14 and each case's time series into ``out``.
+
+    The figures and files are independent: with ``workers`` > 1 (default: 2 where the
+    machine has two cores or more and can fork), a forked process draws Figures 10-14
+    while this one draws Figures 6-9 and writes the time series.
+    """
     out.mkdir(parents=True, exist_ok=True)
     table = table1(results)
     (out / f"table1{suffix}.json").write_text(json.dumps(table, indent=2) + "\n")
     (out / f"table1{suffix}.md").write_text("# Table 1: distance travelled\n\n" + format_table1(table) + "\n")
     ordered = [results[c] for c in (1, 2, 3)]
     labels = [f"Case {c}" for c in (1, 2, 3)]
-    plot_trajectories(ordered, labels, out / f"fig06_trajectories{suffix}.png", "Figure 6: trajectories")
+    here = [(plot_trajectories, (ordered, labels, out / f"fig06_trajectories{suffix}.png", "Figure 6: trajectories"))]
     for case, number in ((1, 7), (2, 8), (3, 9)):
-        plot_propeller_speeds(results[case], out / f"fig{number:02d}_propeller_speeds_case{case}{suffix}.png",
-                              f"Figure {number}: propeller speeds, Case {case} ({CASE_NAMES[case]})")
-    plot_distance(ordered, labels, out / f"fig10_distance{suffix}.png", "Figure 10: distance to the destination")
-    for case, (fv, fe) in ((1, (11, 12)), (3, (13, 14))):
-        plot_velocities(results[case], out / f"fig{fv}_velocities_case{case}{suffix}.png",
-                        f"Figure {fv}: translational velocities, Case {case}")
-        plot_euler_angles(results[case], out / f"fig{fe}_euler_angles_case{case}{suffix}.png",
-                          f"Figure {fe}: Euler angles, Case {case}")
+        here.append((plot_propeller_speeds, (results[case], out / f"fig{number:02d}_propeller_speeds_case{case}{suffix}.png",
+                                             f"Figure {number}: propeller speeds, Case {case} ({CASE_NAMES[case]})")))
     for case, result in results.items():
-        result.save(out / f"case{case}{suffix}.{time_series_format}")
+        here.append((result.save, (out / f"case{case}{suffix}.{time_series_format}",)))
+    there = [(plot_distance, (ordered, labels, out / f"fig10_distance{suffix}.png", "Figure 10: distance to the destination"))]
+    for case, (fv, fe) in ((1, (11, 12)), (3, (13, 14))):
+        there.append((plot_velocities, (results[case], out / f"fig{fv}_velocities_case{case}{suffix}.png",
+                                        f"Figure {fv}: translational velocities, Case {case}")))
+        there.append((plot_euler_angles, (results[case], out / f"fig{fe}_euler_angles_case{case}{suffix}.png",
+                                          f"Figure {fe}: Euler angles, Case {case}")))
+    _run_jobs(here, there, workers)
     return table
+
+
+def _run_all(jobs) -> None:
+    for function, args in jobs:
+        function(*args)
+
+
+def _run_jobs(here: list, there: list, workers: int | None) -> None:
+    """Run ``there`` in a forked process while this one runs ``here`` (or both here)."""
+    import multiprocessing
+    import os
+
+    if workers is None:
+        workers = 2 if (os.cpu_count() or 1) > 1 else 1
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        _run_all(here + there)
+        return
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
+        future = pool.submit(_run_all, there)
+        _run_all(here)
+        future.result()  # re-raises an error of the other process here
 
 
 def layout_sensitivity(layouts=None, *, max_duration_s: float = 60.0, progress=None) -> list[dict]:

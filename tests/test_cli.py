@@ -129,3 +129,29 @@ def test_compare_on_a_short_horizon(tmp_path, capsys):
         assert (out / f"{name}.png").stat().st_size > 5_000
     assert "| clip |" in capsys.readouterr().out
     assert main(["compare", "--out", str(out), "--strategies", "nope"]) == 2
+
+
+def test_paper_outputs_are_the_same_drawn_in_one_process_or_two(tmp_path):
+    from quadawc.reproduce import run_cases, write_paper_outputs
+
+    results = run_cases(max_duration_s=0.3)
+    names = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        write_paper_outputs(results, out, workers=workers)
+        names[workers] = sorted(p.name for p in out.iterdir())
+        for case in (1, 2, 3):
+            pd.testing.assert_frame_equal(pd.read_parquet(out / f"case{case}.parquet"), results[case].to_dataframe())
+    assert names[1] == names[2]
+    assert len([n for n in names[2] if n.startswith("fig")]) == 9
+
+
+def _fails(path):
+    raise OSError(f"cannot write {path}")
+
+
+def test_an_error_in_the_other_process_reaches_the_caller(tmp_path):
+    from quadawc.reproduce import _run_jobs
+
+    with pytest.raises(OSError, match="cannot write"):
+        _run_jobs([], [(_fails, (tmp_path / "x.png",))], workers=2)
