@@ -25,7 +25,7 @@ import numpy as np
 from ._jit import inline_jit, jit
 from .saturation import inverse_mixer, mixer, saturate
 
-__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "awc_residual", "WORK_SIZE"]
+__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual"]
 
 # Sign matrix H of the mixer, M = diag(k, kl, kl, b) H, eq. (64).
 _SIGNS = np.array(
@@ -50,18 +50,6 @@ def loop_matrix(gains, out):
     return out
 
 
-# Offsets into the float workspace of solve_static_awc_into: indices, not views, because a
-# view of an array, like an array passed to a compiled function with loops, costs atomic
-# reference counting at every call (most of a saturated control step's time, before).
-_Q_NOM = 0  # q_nom (4)
-_Q = 4  # q, the solution in a region (4)
-_RHS = 8  # right-hand side of the region's system (4)
-_SYSTEM = 12  # the region's 4x4 matrix, row by row (16)
-
-#: Size of the float workspace :func:`solve_static_awc_into` needs.
-WORK_SIZE = 28
-
-
 @inline_jit
 def _region_of(q, lower, upper):
     """Region of a squared speed: -1 below ``lower``, 0 inside, +1 above ``upper``."""
@@ -82,52 +70,76 @@ def _agrees(q, region, lower, upper, tolerance):
     return not (q < lower - tolerance or q > upper + tolerance)
 
 
-@jit
-def _solve_region(status, offset, g, lower, upper, work):
-    """Solve (I + G D) q = q_nom + G r for the region ``status[offset:offset + 4]``, into work[_Q:_Q + 4].
+@inline_jit
+def _regions_of(q, lower, upper):
+    """:func:`_region_of` of each of the four squared speeds ``q``, a 4-tuple."""
+    return (_region_of(q[0], lower[0], upper[0]), _region_of(q[1], lower[1], upper[1]),
+            _region_of(q[2], lower[2], upper[2]), _region_of(q[3], lower[3], upper[3]))
 
-    Gaussian elimination with partial pivoting, in ``work``. Returns False if the
-    system is singular.
+
+@inline_jit
+def _solve_region(region, g, q_nom, lower, upper):
+    """Solve (I + G D) q = q_nom + G r in ``region`` (a 4-tuple of -1, 0, +1); returns (solved, q).
+
+    With S the saturated propellers (D_jj = 1) and F the others, the rows of S read
+    (I + G_SS) q_S = rhs_S, and those of F give q_F = rhs_F - G_FS q_S. quadawc solves
+    the first as the 4x4 system (I + D G D) y = D rhs, whose rows of F are y_i = 0: for
+    positive gains G is symmetric positive semi-definite, so I + D G D is symmetric
+    positive definite and Gaussian elimination needs no pivoting. Straight-line code on
+    floats (no arrays: no reference counting). ``solved`` is False for a zero pivot.
     """
-    for i in range(4):
-        acc = work[_Q_NOM + i]
-        for j in range(4):
-            region = status[offset + j]
-            d = 1.0 if region != 0 else 0.0
-            work[_SYSTEM + 4 * i + j] = (1.0 if i == j else 0.0) + g[i, j] * d
-            if region == 1:
-                acc += g[i, j] * upper[j]
-            elif region == -1:
-                acc += g[i, j] * lower[j]
-        work[_RHS + i] = acc
-    a, b = _SYSTEM, _RHS
-    for col in range(4):
-        pivot = col
-        for row in range(col + 1, 4):
-            if abs(work[a + 4 * row + col]) > abs(work[a + 4 * pivot + col]):
-                pivot = row
-        if work[a + 4 * pivot + col] == 0.0:
-            return False
-        if pivot != col:
-            for j in range(4):
-                work[a + 4 * col + j], work[a + 4 * pivot + j] = work[a + 4 * pivot + j], work[a + 4 * col + j]
-            work[b + col], work[b + pivot] = work[b + pivot], work[b + col]
-        for row in range(col + 1, 4):
-            factor = work[a + 4 * row + col] / work[a + 4 * col + col]
-            for j in range(col, 4):
-                work[a + 4 * row + j] -= factor * work[a + 4 * col + j]
-            work[b + row] -= factor * work[b + col]
-    for row in range(3, -1, -1):
-        acc = work[b + row]
-        for j in range(row + 1, 4):
-            acc -= work[a + 4 * row + j] * work[_Q + j]
-        work[_Q + row] = acc / work[a + 4 * row + row]
-    return True
+    d0, d1, d2, d3 = (1.0 if region[0] != 0 else 0.0, 1.0 if region[1] != 0 else 0.0,
+                      1.0 if region[2] != 0 else 0.0, 1.0 if region[3] != 0 else 0.0)
+    r0 = upper[0] if region[0] == 1 else (lower[0] if region[0] == -1 else 0.0)
+    r1 = upper[1] if region[1] == 1 else (lower[1] if region[1] == -1 else 0.0)
+    r2 = upper[2] if region[2] == 1 else (lower[2] if region[2] == -1 else 0.0)
+    r3 = upper[3] if region[3] == 1 else (lower[3] if region[3] == -1 else 0.0)
+    (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), (g30, g31, g32, g33) = g
+    c0 = q_nom[0] + g00 * r0 + g01 * r1 + g02 * r2 + g03 * r3  # rhs = q_nom + G r
+    c1 = q_nom[1] + g10 * r0 + g11 * r1 + g12 * r2 + g13 * r3
+    c2 = q_nom[2] + g20 * r0 + g21 * r1 + g22 * r2 + g23 * r3
+    c3 = q_nom[3] + g30 * r0 + g31 * r1 + g32 * r2 + g33 * r3
+    # A = I + D G D, b = D rhs.
+    a00, a01, a02, a03 = 1.0 + d0 * g00 * d0, d0 * g01 * d1, d0 * g02 * d2, d0 * g03 * d3
+    a10, a11, a12, a13 = d1 * g10 * d0, 1.0 + d1 * g11 * d1, d1 * g12 * d2, d1 * g13 * d3
+    a20, a21, a22, a23 = d2 * g20 * d0, d2 * g21 * d1, 1.0 + d2 * g22 * d2, d2 * g23 * d3
+    a30, a31, a32, a33 = d3 * g30 * d0, d3 * g31 * d1, d3 * g32 * d2, 1.0 + d3 * g33 * d3
+    b0, b1, b2, b3 = d0 * c0, d1 * c1, d2 * c2, d3 * c3
+    if a00 == 0.0:
+        return False, (0.0, 0.0, 0.0, 0.0)
+    l1, l2, l3 = a10 / a00, a20 / a00, a30 / a00
+    a11, a12, a13, b1 = a11 - l1 * a01, a12 - l1 * a02, a13 - l1 * a03, b1 - l1 * b0
+    a21, a22, a23, b2 = a21 - l2 * a01, a22 - l2 * a02, a23 - l2 * a03, b2 - l2 * b0
+    a31, a32, a33, b3 = a31 - l3 * a01, a32 - l3 * a02, a33 - l3 * a03, b3 - l3 * b0
+    if a11 == 0.0:
+        return False, (0.0, 0.0, 0.0, 0.0)
+    l2, l3 = a21 / a11, a31 / a11
+    a22, a23, b2 = a22 - l2 * a12, a23 - l2 * a13, b2 - l2 * b1
+    a32, a33, b3 = a32 - l3 * a12, a33 - l3 * a13, b3 - l3 * b1
+    if a22 == 0.0:
+        return False, (0.0, 0.0, 0.0, 0.0)
+    l3 = a32 / a22
+    a33, b3 = a33 - l3 * a23, b3 - l3 * b2
+    if a33 == 0.0:
+        return False, (0.0, 0.0, 0.0, 0.0)
+    y3 = b3 / a33
+    y2 = (b2 - a23 * y3) / a22
+    y1 = (b1 - a12 * y2 - a13 * y3) / a11
+    y0 = (b0 - a01 * y1 - a02 * y2 - a03 * y3) / a00
+    # q_S = y_S; q_F = rhs_F - G_FS y_S (y is zero on F).
+    q0 = y0 if d0 != 0.0 else c0 - (g01 * y1 + g02 * y2 + g03 * y3)
+    q1 = y1 if d1 != 0.0 else c1 - (g10 * y0 + g12 * y2 + g13 * y3)
+    q2 = y2 if d2 != 0.0 else c2 - (g20 * y0 + g21 * y1 + g23 * y3)
+    q3 = y3 if d3 != 0.0 else c3 - (g30 * y0 + g31 * y1 + g32 * y2)
+    return True, (q0, q1, q2, q3)
 
 
 @inline_jit
 def awc_residual(nominal, awc, gains, vehicle, lower, upper):
-    """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m)."""
+    """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m).
+
+    Takes arrays or 4-tuples.
+    """
     t0, t1, t2, t3 = nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3]
     q0, q1, q2, q3 = inverse_mixer(t0, t1, t2, t3, vehicle)
     d0, d1, d2, d3 = mixer(saturate(q0, lower[0], upper[0]), saturate(q1, lower[1], upper[1]),
@@ -137,31 +149,29 @@ def awc_residual(nominal, awc, gains, vehicle, lower, upper):
 
 
 @jit
-def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, work, status, out):
-    """Solve u_A = -K Dz(u_nom + u_A) exactly (Remark 4.1), without allocating.
+def solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess):
+    """Solve u_A = -K Dz(u_nom + u_A) exactly (Remark 4.1), on tuples.
 
     The deadzone is that of the squared propeller speeds clipped to ``[lower, upper]``
     (``[0, w_max^2]`` for the paper; narrower when a rate limit restricts what the
-    propellers reach within the step).
+    propellers reach within the step). Every argument is a float, a tuple or the vehicle's
+    named tuple: the compiled closed loop calls this at each saturated step without the
+    atomic reference counting that array arguments cost.
 
     Parameters
     ----------
-    nominal : ndarray, shape (4,)
+    nominal : 4-tuple of float
         u_nom = [T_beta + T_c, tau_beta + tau_c] (N, N m).
-    gains : ndarray, shape (4,)
+    gains : 4-tuple of float
         [K_A, K_a1, K_a2, K_a3].
-    g : ndarray, shape (4, 4)
-        :func:`loop_matrix` of ``gains``.
+    g : 4-tuple of 4-tuples of float
+        :func:`loop_matrix` of ``gains``, row by row.
     vehicle : VehicleParams
-    lower, upper : ndarray, shape (4,)
+    lower, upper : 4-tuples of float
         Bounds of the squared propeller speeds ((rad/s)^2).
-    work : ndarray, shape (WORK_SIZE,) or longer
-        Float scratch space.
-    status : ndarray of int64, shape (8,)
-        Integer scratch space; its first four entries carry the solution's region to the
-        next call as a first guess (zeros: no guess).
-    out : ndarray, shape (4,)
-        Receives u_A = [T_A, tau_A].
+    guess : 4-tuple of int
+        The region (-1, 0, +1 per propeller) to try first, e.g. the last step's; all zeros:
+        no guess. It only changes how fast the iteration ends, not its answer.
 
     Returns
     -------
@@ -169,71 +179,83 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, work, status
         max |u_A + K Dz(u_nom + u_A)| of the solution (N, N m); not small only if the
         loop has no solution (it always has one for positive gains, see
         :func:`quadawc.design.loop_well_posed`).
+    awc : 4-tuple of float
+        u_A = [T_A, tau_A].
+    region : 4-tuple of int
+        The solution's region (all zeros when nothing saturates): the next step's guess.
     """
-    work[_Q_NOM], work[_Q_NOM + 1], work[_Q_NOM + 2], work[_Q_NOM + 3] = inverse_mixer(
-        nominal[0], nominal[1], nominal[2], nominal[3], vehicle)
+    q_nom = inverse_mixer(nominal[0], nominal[1], nominal[2], nominal[3], vehicle)
     # A feasible nominal command needs no AWC: u_A = 0 solves the loop, and the solution is unique.
     feasible = True
     for i in range(4):
-        if work[_Q_NOM + i] < lower[i] or work[_Q_NOM + i] > upper[i]:
+        if q_nom[i] < lower[i] or q_nom[i] > upper[i]:
             feasible = False
     if feasible:
-        for i in range(4):
-            out[i] = 0.0
-            status[i] = 0
-        return 0.0
-    # First guess: the region of the last call if it was a saturated one (the caller keeps
-    # ``status`` between control steps), else that of the nominal command. The guess only
-    # changes how fast the iteration ends, not its answer.
-    warm = False
-    for i in range(4):
-        if status[i] != 0:
-            warm = True
-    if not warm:
-        for i in range(4):
-            status[i] = _region_of(work[_Q_NOM + i], lower[i], upper[i])
+        return 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0, 0, 0)
+    region = guess
+    if guess[0] == 0 and guess[1] == 0 and guess[2] == 0 and guess[3] == 0:
+        region = _regions_of(q_nom, lower, upper)
     tolerance = 1e-9 * vehicle.max_squared_speed
     # Attempts 0-7: the active-set iteration from the guess; then, if it did not settle or
     # met a singular system, attempts 8-88: each of the 81 regions in turn.
+    q = q_nom
     attempt = 0
     while attempt < 8 + 81:
         if attempt >= 8:
             c = attempt - 8
-            for i in range(4):
-                status[i] = c % 3 - 1
-                c //= 3
-        solved = _solve_region(status, 0, g, lower, upper, work)
-        if solved:
-            consistent = True
-            for i in range(4):
-                if not _agrees(work[_Q + i], status[i], lower[i], upper[i], tolerance):
-                    consistent = False
-            if consistent:
-                break
+            region = (c % 3 - 1, c // 3 % 3 - 1, c // 9 % 3 - 1, c // 27 % 3 - 1)
+        solved, q = _solve_region(region, g, q_nom, lower, upper)
+        if solved and (_agrees(q[0], region[0], lower[0], upper[0], tolerance)
+                       and _agrees(q[1], region[1], lower[1], upper[1], tolerance)
+                       and _agrees(q[2], region[2], lower[2], upper[2], tolerance)
+                       and _agrees(q[3], region[3], lower[3], upper[3], tolerance)):
+            break
         if attempt < 8:
             if not solved:
                 attempt = 8
                 continue
-            for i in range(4):  # the regions the solution fell in, as the next guess
-                status[4 + i] = _region_of(work[_Q + i], lower[i], upper[i])
-            for i in range(4):
-                status[i] = status[4 + i]
+            region = _regions_of(q, lower, upper)  # the regions the solution fell in, as the next guess
         attempt += 1
     # u_A = -K Dz(u_nom + u_A) = -K M (q - clip(q)): exactly zero where nothing saturates.
-    e = (work[_Q] - min(max(work[_Q], lower[0]), upper[0]), work[_Q + 1] - min(max(work[_Q + 1], lower[1]), upper[1]),
-         work[_Q + 2] - min(max(work[_Q + 2], lower[2]), upper[2]),
-         work[_Q + 3] - min(max(work[_Q + 3], lower[3]), upper[3]))
-    d0, d1, d2, d3 = mixer(e[0], e[1], e[2], e[3], vehicle)
-    out[0], out[1], out[2], out[3] = -gains[0] * d0, -gains[1] * d1, -gains[2] * d2, -gains[3] * d3
-    return awc_residual(nominal, out, gains, vehicle, lower, upper)
+    d0, d1, d2, d3 = mixer(q[0] - saturate(q[0], lower[0], upper[0]), q[1] - saturate(q[1], lower[1], upper[1]),
+                           q[2] - saturate(q[2], lower[2], upper[2]), q[3] - saturate(q[3], lower[3], upper[3]),
+                           vehicle)
+    awc = (-gains[0] * d0, -gains[1] * d1, -gains[2] * d2, -gains[3] * d3)
+    return awc_residual(nominal, awc, gains, vehicle, lower, upper), awc, region
+
+
+@inline_jit
+def _tuple4(a):
+    return a[0], a[1], a[2], a[3]
+
+
+@inline_jit
+def _rows4(m):
+    return _tuple4(m[0]), _tuple4(m[1]), _tuple4(m[2]), _tuple4(m[3])
+
+
+@jit
+def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, status, out):
+    """:func:`solve_static_awc_loop` on arrays; returns the residual.
+
+    ``nominal``, ``gains``, ``lower``, ``upper`` and ``out`` (receives u_A) have shape (4,),
+    ``g`` shape (4, 4); ``status`` (int64, shape (4,) or longer) carries the region to the
+    next call as its guess (zeros: no guess).
+    """
+    residual, awc, region = solve_static_awc_loop(
+        _tuple4(nominal), _tuple4(gains), _rows4(g), vehicle, _tuple4(lower), _tuple4(upper),
+        (status[0], status[1], status[2], status[3]))
+    for i in range(4):
+        out[i] = awc[i]
+        status[i] = region[i]
+    return residual
 
 
 @jit
 def solve_static_awc(nominal, gains, vehicle, out):
-    """:func:`solve_static_awc_into` with its own scratch space; returns the residual."""
+    """:func:`solve_static_awc_into` with the paper's bounds [0, w_max^2]; returns the residual."""
     g = np.empty((4, 4))
     loop_matrix(gains, g)
     lower = np.zeros(4)
     upper = np.full(4, vehicle.max_squared_speed)
-    return solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, np.empty(WORK_SIZE),
-                                 np.zeros(8, dtype=np.int64), out)
+    return solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, np.zeros(4, dtype=np.int64), out)

@@ -30,7 +30,7 @@ import threading
 import numpy as np
 
 from ._jit import CACHE_DIR
-from .awc import solve_static_awc_into
+from .awc import solve_static_awc_loop
 from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from .vehicle import Vehicle
 
@@ -38,7 +38,7 @@ __all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_ca
 
 #: The families by name, with the largest compiled function their kernel calls (not inlined):
 #: the static AWC's loop solver, and the flight-stack allocators.
-FAMILIES = {"paper": (PaperFamily, solve_static_awc_into), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
+FAMILIES = {"paper": (PaperFamily, solve_static_awc_loop), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
 
 _lock = threading.Lock()
 _seen: set[str] = set()
@@ -56,13 +56,13 @@ def _marker(name: str):
 def allocate_arguments(name: str) -> tuple:
     """Arguments with the types the kernel passes to family ``name``'s function in :data:`FAMILIES`."""
     vehicle = Vehicle().params()
-    nominal, change, squared = np.zeros(4), np.zeros(4), np.zeros(4)
-    work = np.zeros(WORK_SIZE)
+    four = (0.0, 0.0, 0.0, 0.0)  # the kernel passes vectors as tuples
     if name == "flight-stack":
-        return (0, 0, nominal, vehicle, work, change, squared)
-    # solve_static_awc_into(nominal, gains, loop matrix, vehicle, lower, upper, work, status, out)
-    return (nominal, np.ones(4), np.zeros((4, 4)), vehicle, np.zeros(4), np.ones(4), work,
-            np.zeros(8, dtype=np.int64), change)
+        # allocate_flight_stack(code, option, nominal, vehicle, work)
+        return (0, 0, four, vehicle, np.zeros(WORK_SIZE))
+    # solve_static_awc_loop(nominal, gains, loop matrix, vehicle, lower, upper, guess)
+    guess = tuple(np.zeros(4, dtype=np.int64))
+    return (four, four, (four, four, four, four), vehicle, four, four, guess)
 
 
 def before_first_run(strategy) -> bool:

@@ -87,7 +87,7 @@ def test_equal_gains_reduce_to_per_propeller_clip(vehicle):
 @settings(max_examples=80, deadline=None)
 def test_loop_with_per_propeller_bounds_matches_brute_force(values, a, b):
     # The rate-aware AWC clips to what each propeller reaches within a step: [lower_i, upper_i].
-    from quadawc.awc import WORK_SIZE, loop_matrix, solve_static_awc_into
+    from quadawc.awc import loop_matrix, solve_static_awc_into
 
     vehicle = Vehicle()
     w2 = 630.0**2
@@ -98,8 +98,8 @@ def test_loop_with_per_propeller_bounds_matches_brute_force(values, a, b):
     loop_matrix(gains, g)
     nominal = np.array(values)
     awc = np.empty(4)
-    residual = solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, np.empty(WORK_SIZE),
-                                     np.zeros(8, dtype=np.int64), awc)
+    residual = solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, np.zeros(4, dtype=np.int64),
+                                     awc)
     assert residual < 1e-9
     # Brute force over the 81 regions with these bounds.
     m, m_inv = vehicle.mixer, vehicle.inverse_mixer

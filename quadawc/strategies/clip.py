@@ -7,12 +7,12 @@ speed to what the propeller can do.
 from __future__ import annotations
 
 from .._jit import inline_jit
-from ..saturation import squared_speeds_from_wrench
+from ..saturation import inverse_mixer
 
 __all__ = ["allocate"]
 
 
 @inline_jit
-def allocate(nominal, vehicle, out_squared):
-    """Squared propeller speeds ((rad/s)^2) for the nominal wrench [T, tau] (N, N m), eq. (63)."""
-    squared_speeds_from_wrench(nominal, vehicle, out_squared)
+def allocate(nominal, vehicle):
+    """Squared propeller speeds ((rad/s)^2) for the nominal wrench [T, tau] (N, N m), eq. (63); 4-tuples."""
+    return inverse_mixer(nominal[0], nominal[1], nominal[2], nominal[3], vehicle)

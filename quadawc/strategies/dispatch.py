@@ -23,15 +23,14 @@ from numba.extending import overload
 from .._jit import inline_jit, jit
 from ..saturation import wrench_from_squared_speeds
 from . import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
-from ..awc import WORK_SIZE as _AWC_WORK_SIZE
 from . import clip, dynamic, paper_static
 from .betaflight import BETAFLIGHT_WORK_SIZE, betaflight_allocate
 from .px4 import PX4_WORK_SIZE, px4_allocate
 
 __all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE"]
 
-#: Size of the float scratch space :func:`allocate` needs.
-WORK_SIZE = max(_AWC_WORK_SIZE, 8 + PX4_WORK_SIZE, 8 + BETAFLIGHT_WORK_SIZE)
+#: Size of the float scratch space :func:`allocate` needs (the flight-stack allocators' arrays).
+WORK_SIZE = 16 + max(PX4_WORK_SIZE, BETAFLIGHT_WORK_SIZE)
 
 
 class PaperFamily(NamedTuple):
@@ -57,104 +56,112 @@ def family(code: int, option: int) -> PaperFamily | FlightStackFamily:
 
 @inline_jit
 def allocate_paper(code, option, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
-                   work, status, out_change, out_squared):
+                   guess):
     """:func:`allocate` for :class:`PaperFamily`.
 
-    Inlined into the kernel: a call would count references to its ten arrays at every
-    step (atomic updates that cost more than clipping itself).
+    Inlined into the kernel, on tuples: arrays bound here would cost reference counting
+    at every step (atomic updates that cost more than clipping itself).
     """
-    residual = 0.0
     if code == PAPER_STATIC:
-        residual = paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, work, status,
-                                         out_change, out_squared)
-        return residual
+        return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, guess)
     if code == DYNAMIC:
-        dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt, out_change, out_squared)
-        return residual
-    clip.allocate(nominal, vehicle, out_squared)
-    for i in range(4):
-        out_change[i] = 0.0
-    return residual
+        change, squared = dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt)
+        return 0.0, change, squared, guess
+    return 0.0, (0.0, 0.0, 0.0, 0.0), clip.allocate(nominal, vehicle), guess
 
 
 @jit
-def allocate_flight_stack(code, option, nominal, vehicle, work, out_change, out_squared):
-    """:func:`allocate` for :class:`FlightStackFamily`; they return squared speeds within the limits."""
-    clip.allocate(nominal, vehicle, out_squared)
-    plain = work[0:4]
+def allocate_flight_stack(code, option, nominal, vehicle, work):
+    """:func:`allocate` for :class:`FlightStackFamily`; they return squared speeds within the limits.
+
+    The ported allocators work on arrays: views of ``work``.
+    """
+    wrench, plain, squared, commanded = work[0:4], work[4:8], work[8:12], work[12:16]
     for i in range(4):
-        plain[i] = out_squared[i]
+        wrench[i] = nominal[i]
+    plain[0], plain[1], plain[2], plain[3] = clip.allocate(nominal, vehicle)
+    for i in range(4):
+        squared[i] = plain[i]
     if code == PX4:
-        px4_allocate(nominal, vehicle, option, work[8:], out_squared)
+        px4_allocate(wrench, vehicle, option, work[16:], squared)
     elif code == BETAFLIGHT:
-        betaflight_allocate(nominal, vehicle, option, work[8:], out_squared)
+        betaflight_allocate(wrench, vehicle, option, work[16:], squared)
     # What the allocator changed, as a wrench; exactly zero where it changed nothing.
     same = True
     for i in range(4):
-        if out_squared[i] != plain[i]:
+        if squared[i] != plain[i]:
             same = False
-    commanded = work[4:8]
-    wrench_from_squared_speeds(out_squared, vehicle, commanded)
-    for i in range(4):
-        out_change[i] = 0.0 if same else commanded[i] - nominal[i]
-    return 0.0
+    wrench_from_squared_speeds(squared, vehicle, commanded)
+    change = (0.0, 0.0, 0.0, 0.0)
+    if not same:
+        change = (commanded[0] - nominal[0], commanded[1] - nominal[1], commanded[2] - nominal[2],
+                  commanded[3] - nominal[3])
+    return 0.0, change, (squared[0], squared[1], squared[2], squared[3]), (0, 0, 0, 0)
 
 
 def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-             status, out_change, out_squared):
+             guess):
     """Apply the strategy of ``strategy`` (a :func:`family` marker) to the nominal wrench.
+
+    Every vector is a tuple (no arrays cross into the strategies, which are inlined into
+    the closed loop), except the scratch space ``work``.
 
     Parameters
     ----------
     strategy : PaperFamily or FlightStackFamily
         The strategy's family, code and option (from :data:`quadawc.strategies.STRATEGIES`).
-    nominal : ndarray, shape (4,)
+    nominal : 4-tuple of float
         [T_beta + T_c, tau_beta + tau_c] (N, N m).
     vehicle : VehicleParams
-    awc_gains, awc_loop : ndarray, shapes (4,) and (4, 4)
-        [K_A, K_a] and :func:`quadawc.awc.loop_matrix` of them (paper-static).
-    lower, upper : ndarray, shape (4,)
+    awc_gains : 4-tuple of float
+        [K_A, K_a] (paper-static).
+    awc_loop : 4-tuple of 4-tuples of float
+        :func:`quadawc.awc.loop_matrix` of them, row by row.
+    lower, upper : 4-tuples of float
         Squared speeds the propellers can reach in this step ((rad/s)^2).
-    memory : ndarray, shape (4,)
+    memory : 4-tuple of float
         The dynamic AWC's state x_aw, kept by the caller between steps.
-    dynamic_rates : ndarray, shape (4,)
+    dynamic_rates : 4 floats
         Lambda of the dynamic AWC (1/s).
     tilt : float
         c_phi c_theta.
-    work, status : ndarray
-        Scratch space (float, :data:`WORK_SIZE`; int64, 8).
-    out_change : ndarray, shape (4,)
-        Receives commanded - nominal wrench (the AWC terms; for allocators, what they changed).
-    out_squared : ndarray, shape (4,)
-        Receives the commanded squared propeller speeds.
+    work : ndarray
+        Float scratch space, :data:`WORK_SIZE`.
+    guess : 4-tuple of int
+        The static AWC's region of the last step (zeros: none).
 
     Returns
     -------
     residual : float
         The static AWC's loop residual; 0 for the other strategies.
+    change : 4-tuple of float
+        Commanded - nominal wrench (the AWC terms; for allocators, what they changed).
+    squared : 4-tuple of float
+        The commanded squared propeller speeds.
+    region : 4-tuple of int
+        The static AWC's region, the next step's ``guess``; ``guess`` for the others.
     """
     if isinstance(strategy, FlightStackFamily):
-        return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work, out_change, out_squared)
+        return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
     return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower, upper,
-                          memory, dynamic_rates, tilt, work, status, out_change, out_squared)
+                          memory, dynamic_rates, tilt, guess)
 
 
 @overload(allocate, jit_options={"error_model": "numpy"}, inline="always")
 def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
-                       work, status, out_change, out_squared):
+                       work, guess):
     """Compiled :func:`allocate`: the family's type picks the function, so only it is compiled."""
     if not isinstance(strategy, types.BaseNamedTuple):
         return None
     if strategy.instance_class is FlightStackFamily:
         def stack(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-                  status, out_change, out_squared):
-            return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work, out_change,
-                                         out_squared)
+                  guess):
+            return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
         return stack
     if strategy.instance_class is PaperFamily:
         def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-                  status, out_change, out_squared):
+                  guess):
             return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower,
-                                  upper, memory, dynamic_rates, tilt, work, status, out_change, out_squared)
+                                  upper, memory, dynamic_rates, tilt, guess)
         return paper
     return None

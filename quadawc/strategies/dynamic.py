@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 
 from .._jit import inline_jit
-from ..saturation import squared_speeds_from_wrench
+from ..saturation import inverse_mixer
 
 __all__ = ["allocate", "update", "input_gains"]
 
@@ -40,16 +40,12 @@ def input_gains(vehicle, tilt):
 
 
 @inline_jit
-def allocate(nominal, memory, rates, vehicle, tilt, out_v, out_squared):
-    """Command u_c + v with v = K x_aw = -B^-1 Lambda x_aw; writes v and the squared propeller speeds."""
+def allocate(nominal, memory, rates, vehicle, tilt):
+    """Command u_c + v with v = K x_aw = -B^-1 Lambda x_aw; returns v and the squared propeller speeds (4-tuples)."""
     b0, b1, b2, b3 = input_gains(vehicle, tilt)
-    out_v[0] = -rates[0] * memory[0] / b0
-    out_v[1] = -rates[1] * memory[1] / b1
-    out_v[2] = -rates[2] * memory[2] / b2
-    out_v[3] = -rates[3] * memory[3] / b3
-    for i in range(4):
-        out_squared[i] = nominal[i] + out_v[i]
-    squared_speeds_from_wrench(out_squared, vehicle, out_squared)  # reads all of its input before writing
+    v = (-rates[0] * memory[0] / b0, -rates[1] * memory[1] / b1, -rates[2] * memory[2] / b2,
+         -rates[3] * memory[3] / b3)
+    return v, inverse_mixer(nominal[0] + v[0], nominal[1] + v[1], nominal[2] + v[2], nominal[3] + v[3], vehicle)
 
 
 @inline_jit
