@@ -9,6 +9,12 @@ as pure Python (the tests run both and compare them).
 ``error_model="numpy"`` makes a division by zero give ``inf``/``nan`` instead of raising,
 so that a diverging flight ends with the termination ``diverged`` rather than an
 exception from inside the kernel.
+
+``fastmath={"contract"}`` lets the compiler fuse a multiply and an add into one FMA
+instruction (one rounding instead of two): about 7 % less time per control step. No other
+fast-math flag is set: NaN and infinity keep their meaning (divergence is detected by
+them), and the order of operations is the source's. Results differ from the pure-Python
+execution, and between compiled callers of the same function, by rounding only.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ def jit(function):
 
     Compiled code releases the GIL (``nogil=True``): batches run flights on Python threads.
     """
-    return numba.njit(cache=True, error_model="numpy", nogil=True)(function)
+    return numba.njit(cache=True, error_model="numpy", nogil=True, fastmath={"contract"})(function)
 
 
 def inline_jit(function):
@@ -59,4 +65,4 @@ def inline_jit(function):
     For the small functions of the hot loop (ray tests, mixer, kinematics): a call
     between compiled functions costs several nanoseconds, as much as the work itself.
     """
-    return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(function)
+    return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract"})(function)

@@ -326,7 +326,11 @@ def test_models_combine_in_the_kernel_as_the_sum():
 
 
 def test_tabulated_blocks_equal_wind_force_at_every_integration_time():
-    """The closed loop reads its wind from blocks (tabulate_wind): the same numbers, bit for bit."""
+    """The closed loop reads its wind from blocks (tabulate_wind): the same numbers as wind_force.
+
+    To rounding: the compiler fuses multiply-adds (fastmath "contract") differently in the
+    two compiled callers of the same code.
+    """
     models = [DrydenTurbulence(altitude_m=10.0, wind_speed_20ft_m_s=15.4, seed=4, sample_rate_hz=50.0),
               RectangularGust(2.0, direction=(0.0, 1.0, 0.0), start_s=0.011, end_s=0.02),
               OneMinusCosineGust(1.5, direction=(1.0, 0.0, 1.0), start_s=0.005, duration_s=0.03),
@@ -337,7 +341,7 @@ def test_tabulated_blocks_equal_wind_force_at_every_integration_time():
     out = np.zeros(3)
     for r in range(block.shape[0]):
         time = (first + r // substeps) * step + (r % substeps) * (step / substeps)
-        np.testing.assert_array_equal(block[r], wind_force(time, table, series, out))
+        np.testing.assert_allclose(block[r], wind_force(time, table, series, out), rtol=1e-14, atol=1e-15)
     assert np.any(block[:, 1] != block[0, 1])  # the gusts switch on and off within the block
     # No wind: zeros.
     empty, no_series = encode_wind([], 1.0)
