@@ -50,7 +50,7 @@ def loop_matrix(gains, out):
     return out
 
 
-@inline_jit
+@jit
 def _region_of(q, lower, upper):
     """Region of a squared speed: -1 below ``lower``, 0 inside, +1 above ``upper``."""
     if q < lower:
@@ -60,7 +60,7 @@ def _region_of(q, lower, upper):
     return 0
 
 
-@inline_jit
+@jit
 def _agrees(q, region, lower, upper, tolerance):
     """Whether ``q`` lies in ``region`` (within ``tolerance``)."""
     if region == -1:
@@ -70,14 +70,14 @@ def _agrees(q, region, lower, upper, tolerance):
     return not (q < lower - tolerance or q > upper + tolerance)
 
 
-@inline_jit
+@jit
 def _regions_of(q, lower, upper):
     """:func:`_region_of` of each of the four squared speeds ``q``, a 4-tuple."""
     return (_region_of(q[0], lower[0], upper[0]), _region_of(q[1], lower[1], upper[1]),
             _region_of(q[2], lower[2], upper[2]), _region_of(q[3], lower[3], upper[3]))
 
 
-@inline_jit
+@jit
 def _solve_region(region, g, q_nom, lower, upper):
     """Solve (I + G D) q = q_nom + G r in ``region`` (a 4-tuple of -1, 0, +1); returns (solved, q).
 
@@ -87,6 +87,10 @@ def _solve_region(region, g, q_nom, lower, upper):
     positive gains G is symmetric positive semi-definite, so I + D G D is symmetric
     positive definite and Gaussian elimination needs no pivoting. Straight-line code on
     floats (no arrays: no reference counting). ``solved`` is False for a zero pivot.
+
+    The helpers of the solver are compiled functions of their own, not inlined at Numba's
+    level: they take no arrays, LLVM inlines them, and a cold start compiles each once
+    (1 s less than inlining them at each call site).
     """
     d0, d1, d2, d3 = (1.0 if region[0] != 0 else 0.0, 1.0 if region[1] != 0 else 0.0,
                       1.0 if region[2] != 0 else 0.0, 1.0 if region[3] != 0 else 0.0)
@@ -134,7 +138,7 @@ def _solve_region(region, g, q_nom, lower, upper):
     return True, (q0, q1, q2, q3)
 
 
-@inline_jit
+@jit
 def awc_residual(nominal, awc, gains, vehicle, lower, upper):
     """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m).
 

@@ -118,13 +118,13 @@ def leaf_calls() -> list:
     (_, _, _, _, guidance, directions, world, wind_table, wind_series, settings, _) = pack(paper(3, duration_s=0.01), 1)
     n = directions.shape[1]
     v3, v4, v8 = np.zeros(3), np.zeros(4), np.zeros(8)
-    return [
+    return [  # in the order the kernel reaches them
+        (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
         (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.sensor_range, settings.noise_std, world,
                 np.ones(1, dtype=np.int64), np.zeros((n, 3)))),
         (repulsive_velocity, (np.zeros((n, 3)), np.int64(0), np.zeros(3), np.eye(3), guidance, np.zeros(3))),
         (tabulate_wind, (np.int64(0), settings.control_step, settings.substeps, wind_table, wind_series,
                          np.zeros((WIND_BLOCK * settings.substeps, 3)))),
-        (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
         (_log_row, (np.zeros((1, N_COLUMNS)), np.int64(0), 0.0, np.zeros(12), v4, np.zeros(4), v8, np.zeros(4), 0.0,
                     np.zeros(4), np.zeros(4), np.zeros((3, 4)), v3, np.zeros(3), np.zeros(3), np.zeros(3),
                     np.zeros(3), np.zeros(3), np.zeros(3), np.int64(0), np.int64(0), np.zeros(3), 0.0, 0.0)),
