@@ -26,6 +26,7 @@ import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 
@@ -34,7 +35,8 @@ from .awc import solve_static_awc_loop
 from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from .vehicle import Vehicle
 
-__all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_calls", "FAMILIES"]
+__all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_calls", "helper_command",
+           "helper_environment", "FAMILIES"]
 
 #: The families by name, with the largest compiled function their kernel calls (not inlined):
 #: the static AWC's loop solver, and the flight-stack allocators.
@@ -65,6 +67,24 @@ def allocate_arguments(name: str) -> tuple:
     return (four, four, (four, four, four, four), vehicle, four, four, guess)
 
 
+def helper_command() -> list[str]:
+    """The helper's command line: ``python -P -m quadawc.warmup leaves``.
+
+    ``-P``: not the current folder first on the path, where ``-m`` would put it. A checkout
+    of quadawc in the current folder would otherwise be what the helper imports, and
+    Numba keys its cache by the source file's path: the helper would compile into
+    another folder of the cache than the one the kernel reads.
+    """
+    return [sys.executable, "-P", "-m", "quadawc.warmup", "leaves"]
+
+
+def helper_environment() -> dict:
+    """This environment, with the folder this process imported quadawc from first on ``PYTHONPATH``."""
+    root = str(Path(__file__).parent.parent)
+    path = os.environ.get("PYTHONPATH")
+    return dict(os.environ, PYTHONPATH=root if not path else root + os.pathsep + path)
+
+
 def before_first_run(strategy) -> bool:
     """Start the helper for ``strategy``'s family if its kernel is not compiled yet.
 
@@ -79,7 +99,7 @@ def before_first_run(strategy) -> bool:
         if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0") or _marker(name).exists():
             return True
         try:
-            _helpers.append(subprocess.Popen([sys.executable, "-m", "quadawc.warmup", "leaves"],
+            _helpers.append(subprocess.Popen(helper_command(), env=helper_environment(),
                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         except OSError:  # no process to spare: this process compiles everything itself
             pass

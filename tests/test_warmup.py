@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numba
 
@@ -69,3 +70,44 @@ def test_the_helper_starts_once_per_family_and_process(monkeypatch, tmp_path):
 class _Done:
     def poll(self):
         return 0
+
+
+LEAF_HITS = r"""
+import json
+from quadawc import warmup
+for function, args in warmup.leaf_calls():
+    function(*args)
+print(json.dumps({f.__name__: [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
+                  for f, _ in warmup.leaf_calls()}))
+"""
+
+
+def test_the_helper_compiles_for_this_process_even_beside_another_checkout(monkeypatch, tmp_path):
+    # `quadawc paper` run from a source checkout of an installed quadawc: the helper must
+    # import the package this process imported (Numba keys its cache by source path), not
+    # the checkout in the current folder.
+    import shutil
+
+    import quadawc
+
+    decoy = tmp_path / "checkout"
+    shutil.copytree(Path(quadawc.__file__).parent, decoy / "quadawc", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache))
+    monkeypatch.setattr(warmup, "CACHE_DIR", tmp_path / "markers")
+    monkeypatch.setattr(warmup, "_seen", set())
+    monkeypatch.setattr(warmup, "FAMILIES", {name: (cls, lambda *a: None) for name, (cls, _) in warmup.FAMILIES.items()})
+    monkeypatch.delenv("NUMBA_DISABLE_JIT", raising=False)
+    started, popen = [], subprocess.Popen
+    monkeypatch.setattr(warmup.subprocess, "Popen", lambda args, **kw: started.append((args, kw)) or _Done())
+    assert warmup.before_first_run(PaperFamily(0, 0)) is True
+    monkeypatch.setattr(warmup.subprocess, "Popen", popen)  # subprocess.run below needs the real one
+    (args, kw), = started
+    helper = subprocess.run(args, env=kw["env"], cwd=decoy, capture_output=True, text=True, timeout=600)
+    assert helper.returncode == 0, helper.stderr[-3000:]
+    # A process that imported the same quadawc as this one loads everything the helper compiled.
+    child = subprocess.run([sys.executable, "-P", "-c", LEAF_HITS], env=kw["env"], cwd=decoy, capture_output=True,
+                           text=True, timeout=600)
+    assert child.returncode == 0, child.stderr[-3000:]
+    counts = json.loads(child.stdout.strip().splitlines()[-1])
+    assert counts == {name: [1, 0] for name in counts}, counts
