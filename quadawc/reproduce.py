@@ -102,8 +102,8 @@ def write_paper_outputs(results: dict[int, Result], out: Path, *, time_series_fo
     """Write table1.json/.md, Figures 6-14 and each case's time series into ``out``.
 
     The figures and files are independent: with ``workers`` > 1 (default: 2 where the
-    machine has two cores or more and can fork), a forked process draws Figures 10-14
-    while this one draws Figures 6-9 and writes the time series.
+    machine has two cores or more; on Linux, which forks safely), a forked process draws
+    Figures 10-14 while this one draws Figures 6-9 and writes the time series.
     """
     out.mkdir(parents=True, exist_ok=True)
     table = table1(results)
@@ -136,10 +136,12 @@ def _run_jobs(here: list, there: list, workers: int | None) -> None:
     """Run ``there`` in a forked process while this one runs ``here`` (or both here)."""
     import multiprocessing
     import os
+    import sys
 
     if workers is None:
         workers = 2 if (os.cpu_count() or 1) > 1 else 1
-    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+    # Forking is safe on Linux; elsewhere (macOS system libraries) it is not assured.
+    if workers < 2 or not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
         _run_all(here + there)
         return
     from concurrent.futures import ProcessPoolExecutor
