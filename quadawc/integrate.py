@@ -36,11 +36,16 @@ def shifted_sin_cos(sin_a, cos_a, d):
 
     An integrator stage moves an Euler angle by a small d (h/2 times a rate: 5e-4 rad per
     rad/s at 1 kHz), so its sine and cosine follow from the angle-addition formulas with
-    sin d and cos d from their Taylor series; for |d| < 1/16 the first omitted term is
-    below 1e-20 (relative), far under the rounding of a double. Larger increments take
+    sin d and cos d from their Taylor series: to d^5 and d^6 for |d| < 2^-8 (rates below
+    ~8 rad/s at 1 kHz), to d^9 and d^10 for |d| < 1/16. In both the omitted terms are
+    below 1e-18 (relative), far under the rounding of a double. Larger increments take
     ``math.sin`` and ``math.cos``.
     """
-    if abs(d) < 0.0625:
+    if abs(d) < 0.00390625:  # |d| < 2^-8 (rates below ~8 rad/s at 1 kHz): first omitted terms below 1e-18
+        d2 = d * d
+        sin_d = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0)))
+        cos_d = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0)))
+    elif abs(d) < 0.0625:
         d2 = d * d
         sin_d = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0)))))
         cos_d = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (

@@ -1,8 +1,12 @@
+import math
+
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from quadawc.dynamics import derivative
-from quadawc.integrate import RK4_A, RK4_B, RK4_C, RK4_ORDER, rk4_step
+from quadawc.integrate import RK4_A, RK4_B, RK4_C, RK4_ORDER, rk4_step, shifted_sin_cos
 
 
 def test_tableau_is_consistent():
@@ -33,3 +37,18 @@ def test_measured_order_is_four(vehicle):
         errors.append(np.abs(y - ref).max())
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - RK4_ORDER) < 0.3), orders
+
+
+@given(st.floats(-3.2, 3.2), st.floats(-0.2, 0.2))
+@settings(max_examples=300, deadline=None)
+def test_shifted_sines_and_cosines_are_those_of_the_sum(a, d):
+    # Both Taylor branches (|d| < 2^-8, < 1/16) and the fallback, against libm on a + d.
+    s, c = shifted_sin_cos(math.sin(a), math.cos(a), d)
+    assert abs(s - math.sin(a + d)) <= 4e-16
+    assert abs(c - math.cos(a + d)) <= 4e-16
+
+
+def test_shifted_sin_cos_near_the_branch_limits():
+    for d in (2.0**-8 * (1 - 1e-12), 2.0**-8, 0.0625 * (1 - 1e-12), 0.0625, 1e-300, 0.0, -2.0**-8):
+        s, c = shifted_sin_cos(math.sin(0.7), math.cos(0.7), d)
+        assert abs(s - math.sin(0.7 + d)) <= 4e-16 and abs(c - math.cos(0.7 + d)) <= 4e-16
