@@ -7,9 +7,10 @@ Run: ``pip install ".[bench]"`` then ``python benchmarks/bench_rotorpy.py`` (abo
   arrives) at 1 kHz control with sensing and guidance. Reported in wall seconds per
   simulated second, and their ratio.
 * Batches: RotorPy's batched multirotor (torch, rk4, CPU) against ``quadawc.simulate_batch``,
-  in vehicle-steps per second. quadawc is run both on the paper scenario (range sensor,
-  guidance, gust) and obstacle-free (the same closed loop; the sensor sees nothing), the
-  closest match to RotorPy's batch, which has no sensor or guidance.
+  in vehicle-steps per second, each the best of three runs. quadawc is run both on the
+  paper scenario (range sensor, guidance, gust) and obstacle-free (the same closed loop;
+  the sensor sees nothing), the closest match to RotorPy's batch, which has no sensor or
+  guidance.
 """
 
 from __future__ import annotations
@@ -56,12 +57,15 @@ def batch_scenarios(n: int, obstacles: bool, mix=("clip", "paper-static")) -> li
     return out
 
 
-def quadawc_batch(n: int, obstacles: bool, mix=("clip", "paper-static")) -> dict:
+def quadawc_batch(n: int, obstacles: bool, mix=("clip", "paper-static"), repeats: int = 3) -> dict:
+    """Best of ``repeats`` runs, as for RotorPy's batch."""
     scenarios = batch_scenarios(n, obstacles, mix)
     quadawc.simulate_batch(scenarios[:2])
-    start = time.perf_counter()
-    results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=4096)
-    wall = time.perf_counter() - start
+    wall = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=4096)
+        wall = min(wall, time.perf_counter() - start)
     steps = sum(round(r.duration_s / r.scenario.simulation.control_step_s) + 1 for r in results)
     return {"wall_s": wall, "vehicle_steps": steps, "vehicle_steps_per_s": steps / wall}
 
