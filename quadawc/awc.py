@@ -25,7 +25,8 @@ import numpy as np
 from ._jit import inline_jit, jit
 from .saturation import inverse_mixer, mixer, saturate
 
-__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual"]
+__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
+           "rows4"]
 
 # Sign matrix H of the mixer, M = diag(k, kl, kl, b) H, eq. (64).
 _SIGNS = np.array(
@@ -48,6 +49,11 @@ def loop_matrix(gains, out):
                 acc += _SIGNS[l, i] * gains[l] * _SIGNS[l, j]
             out[i, j] = 0.25 * acc
     return out
+
+
+# The solver's helpers are compiled functions of their own, not inlined at Numba's level:
+# they take no arrays, LLVM inlines them, and a cold start compiles each once (1 s less
+# than inlining them at each call site).
 
 
 @jit
@@ -87,10 +93,6 @@ def _solve_region(region, g, q_nom, lower, upper):
     positive gains G is symmetric positive semi-definite, so I + D G D is symmetric
     positive definite and Gaussian elimination needs no pivoting. Straight-line code on
     floats (no arrays: no reference counting). ``solved`` is False for a zero pivot.
-
-    The helpers of the solver are compiled functions of their own, not inlined at Numba's
-    level: they take no arrays, LLVM inlines them, and a cold start compiles each once
-    (1 s less than inlining them at each call site).
     """
     d0, d1, d2, d3 = (1.0 if region[0] != 0 else 0.0, 1.0 if region[1] != 0 else 0.0,
                       1.0 if region[2] != 0 else 0.0, 1.0 if region[3] != 0 else 0.0)
@@ -229,13 +231,15 @@ def solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess):
 
 
 @inline_jit
-def _tuple4(a):
+def tuple4(a):
+    """The first four entries of ``a`` (an array), as the tuple the solver takes."""
     return a[0], a[1], a[2], a[3]
 
 
 @inline_jit
-def _rows4(m):
-    return _tuple4(m[0]), _tuple4(m[1]), _tuple4(m[2]), _tuple4(m[3])
+def rows4(m):
+    """A (4, 4) array as a tuple of its rows, each a 4-tuple."""
+    return tuple4(m[0]), tuple4(m[1]), tuple4(m[2]), tuple4(m[3])
 
 
 @jit
@@ -247,8 +251,7 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, status, out)
     next call as its guess (zeros: no guess).
     """
     residual, awc, region = solve_static_awc_loop(
-        _tuple4(nominal), _tuple4(gains), _rows4(g), vehicle, _tuple4(lower), _tuple4(upper),
-        (status[0], status[1], status[2], status[3]))
+        tuple4(nominal), tuple4(gains), rows4(g), vehicle, tuple4(lower), tuple4(upper), tuple4(status))
     for i in range(4):
         out[i] = awc[i]
         status[i] = region[i]

@@ -26,7 +26,7 @@ import numpy as np
 
 from ._jit import jit
 from .actuators import has_motor_dynamics, motor_step, reachable_squared_speeds
-from .awc import loop_matrix
+from .awc import loop_matrix, rows4, tuple4
 from .control import (
     ControlParams,
     attitude_control,
@@ -267,11 +267,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     awc_loop = np.empty((4, 4))
     loop_matrix(awc_gains, awc_loop)
     # The strategies take tuples (:func:`quadawc.strategies.dispatch.allocate`).
-    awc_gains_t = (awc_gains[0], awc_gains[1], awc_gains[2], awc_gains[3])
-    awc_loop_t = ((awc_loop[0, 0], awc_loop[0, 1], awc_loop[0, 2], awc_loop[0, 3]),
-                  (awc_loop[1, 0], awc_loop[1, 1], awc_loop[1, 2], awc_loop[1, 3]),
-                  (awc_loop[2, 0], awc_loop[2, 1], awc_loop[2, 2], awc_loop[2, 3]),
-                  (awc_loop[3, 0], awc_loop[3, 1], awc_loop[3, 2], awc_loop[3, 3]))
+    awc_gains_t, awc_loop_t = tuple4(awc_gains), rows4(awc_loop)
     awc_work = np.empty(WORK_SIZE)
     region = (np.int64(0), np.int64(0), np.int64(0), np.int64(0))  # the static AWC's, kept between steps
     lower = np.zeros(4)
@@ -376,10 +372,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
                     awc[i] = 0.0
             else:
                 residual, change, wanted, region = allocate(
-                    strategy, (nominal[0], nominal[1], nominal[2], nominal[3]), vehicle, awc_gains_t, awc_loop_t,
-                    (lower[0], lower[1], lower[2], lower[3]), (upper[0], upper[1], upper[2], upper[3]),
-                    (aw_state[0], aw_state[1], aw_state[2], aw_state[3]), gains.dynamic_rates, cf * ct, awc_work,
-                    region)
+                    strategy, tuple4(nominal), vehicle, awc_gains_t, awc_loop_t, tuple4(lower), tuple4(upper),
+                    tuple4(aw_state), gains.dynamic_rates, cf * ct, awc_work, region)
                 for i in range(4):
                     awc[i] = change[i]
                     squared_cmd[i] = wanted[i]
