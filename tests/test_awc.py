@@ -117,3 +117,46 @@ def test_loop_with_per_propeller_bounds_matches_brute_force(values, a, b):
     assert found
     for f in found:
         np.testing.assert_allclose(f, awc, atol=1e-6)
+
+
+@given(nominal_values, st.tuples(*[st.sampled_from((-1, 0, 1))] * 4))
+@settings(max_examples=150, deadline=None)
+def test_the_first_guess_changes_nothing_but_the_work(values, guess):
+    # The closed loop passes the last step's region as the guess: any guess, right or
+    # wrong, must give the unique solution (the active set, or else all 81 regions).
+    from quadawc.awc import loop_matrix, solve_static_awc_into
+
+    vehicle = Vehicle()
+    gains = np.array([1.0, 7.0, 7.0, 7.0])
+    g = loop_matrix(gains, np.empty((4, 4)))
+    lower, upper = np.zeros(4), np.full(4, vehicle.max_propeller_speed_rad_s**2)
+    nominal = np.array(values)
+    unguessed, guessed = np.empty(4), np.empty(4)
+    status = np.zeros(4, dtype=np.int64)
+    solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, status, unguessed)
+    region = status.copy()
+    status = np.array(guess, dtype=np.int64)
+    assert solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, status, guessed) < 1e-9
+    np.testing.assert_allclose(guessed, unguessed, atol=1e-9)
+    if np.any(unguessed != 0.0):  # saturated: both calls end in a region that holds the same solution
+        assert residual(vehicle, nominal, gains, guessed) < 1e-9
+    else:  # feasible: no AWC, and the region is reset to "no guess"
+        assert not np.any(status) and not np.any(region)
+
+
+def test_a_loop_without_solution_tries_every_region_and_reports_its_residual(vehicle):
+    # K = -I (not a valid design: gains must be >= 0) makes I + G D singular in every region
+    # where a propeller saturates, and the unsaturated region cannot hold a saturating
+    # command: no solution. The solver must end (all 81 regions tried) and say so.
+    from quadawc.awc import loop_matrix, solve_static_awc_into
+
+    gains = np.full(4, -1.0)
+    g = loop_matrix(gains, np.empty((4, 4)))
+    np.testing.assert_allclose(g, -np.eye(4), atol=1e-15)
+    lower, upper = np.zeros(4), np.full(4, vehicle.max_propeller_speed_rad_s**2)
+    nominal = np.array([20.0, 0.5, 0.0, 0.0])  # 20 N: more than the 11.9 N the propellers give
+    out = np.empty(4)
+    reported = solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, np.zeros(4, dtype=np.int64),
+                                     out)
+    assert np.isfinite(reported) and reported > 1.0
+    assert reported == pytest.approx(residual(vehicle, nominal, gains, out))
