@@ -97,6 +97,11 @@ def _ray_directions(azimuth_fov: float, azimuth_resolution: float, elevation_fov
     return directions
 
 
+def rays_per_azimuth(sensor: Sensor) -> int:
+    """Rays of one azimuth in :func:`ray_directions`: consecutive, elevations ascending."""
+    return len(_grid(sensor.elevation_fov_deg, sensor.elevation_resolution_deg, False))
+
+
 _MODULUS = 2147483647  # 2^31 - 1, Park-Miller "minimal standard" generator
 _MULTIPLIER = 48271
 
@@ -117,7 +122,7 @@ def normal_sample(rng):
 
 
 @jit
-def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
+def scan(position, rotation, directions, column, max_range, noise_std, world, rng, out):
     """One scan: the points hit by the rays, relative to the vehicle and resolved in B (m).
 
     Parameters
@@ -128,6 +133,10 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
         O, from I to B.
     directions : ndarray, shape (3, n_rays)
         Ray directions in B, one row per component (``Sensor.directions().T``, contiguous).
+    column : int
+        Rays per azimuth (:func:`rays_per_azimuth`): the rays come in columns of one
+        azimuth, elevations ascending, which lets cylinders skip whole columns; 0 if the
+        directions have no such structure.
     max_range, noise_std : float
         Range and range-noise standard deviation (m).
     world : ndarray, shape (n_obstacles, 8)
@@ -171,7 +180,7 @@ def scan(position, rotation, directions, max_range, noise_std, world, rng, out):
     best = np.full(n_rays, math.inf)
     for row in range(world.shape[0]):
         if signed_distance(o0, o1, o2, world, row) <= max_range:
-            _cast_rays(o0, o1, o2, e, world, row, best)
+            _cast_rays(o0, o1, o2, e, column, world, row, best)
     n_points = 0
     for ray in range(n_rays):
         distance = best[ray]

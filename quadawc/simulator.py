@@ -44,7 +44,7 @@ from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
 from .strategies.dispatch import WORK_SIZE, allocate, family
 from .scenario import Scenario
-from .sensor import scan
+from .sensor import rays_per_azimuth, scan
 from .wind import encode_wind, tabulate_wind
 from .world import encode_world, world_clearance
 
@@ -143,6 +143,7 @@ class SimulationParams(NamedTuple):
     sensor_range: float  # m
     noise_std: float  # m
     seed: int
+    rays_per_azimuth: int  # the sensor's rays of one azimuth (quadawc.sensor.rays_per_azimuth)
 
 
 @jit
@@ -312,8 +313,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         euler_rate_matrix_trig(sf, cf, st, ct, q_matrix)
         # Sensor: points in B, registered in I with the pose at the scan.
         if step % settings.sensor_every == 0:
-            n_points = scan(position, rotation, directions, settings.sensor_range, settings.noise_std,
-                            world, rng, scan_body)
+            n_points = scan(position, rotation, directions, settings.rays_per_azimuth, settings.sensor_range,
+                            settings.noise_std, world, rng, scan_body)
             for j in range(n_points):
                 for i in range(3):
                     points[j, i] = (state[i] + rotation[0, i] * scan_body[j, 0] + rotation[1, i] * scan_body[j, 1]
@@ -610,7 +611,7 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
         sim.steps_per(scenario.sensor.rate_hz, "sensor.rate_hz"), sim.goal_tolerance_m, log_every,
         scenario.saturation,
         float(scenario.sensor.range_m),
-        float(scenario.sensor.range_noise_std_m), int(scenario.sensor.seed),
+        float(scenario.sensor.range_noise_std_m), int(scenario.sensor.seed), rays_per_azimuth(scenario.sensor),
     )
 
 

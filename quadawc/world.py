@@ -225,13 +225,48 @@ def ray_distance(o0, o1, o2, d0, d1, d2, world):
 
 
 @inline_jit
-def cast_rays(o0, o1, o2, directions, world, row, best):
+def _column_may_meet_cylinder(p0, p1, q0, q1, m0, m1, c):
+    """Whether a column of rays can meet a vertical cylinder (side or cap), from the horizontal directions.
+
+    The rays of one azimuth, at elevations el in [el_first, el_last] (|el| < 90 deg), have
+    directions in I proportional to A + tan(el) K (A: the azimuth's level direction, K: the
+    body's up axis, both in I): their horizontal parts (p and q for the first and last
+    ray) bound a sector of directions. A ray from outside the cylinder's circle
+    (c = |m|^2 - r^2 > 0, m the origin relative to the axis) meets the cylinder only if its
+    horizontal direction w lies in the cone m.w <= 0, (m.w)^2 >= |w|^2 c. The sector and
+    the cone meet iff an end of the sector lies in the cone or the cone's axis -m in the
+    sector. Tolerances of 1e-9 make the test say True for a column within rounding of
+    the cone. True, also, where the geometry is not that: a wide or near-vertical column,
+    or an origin near or inside the circle.
+    """
+    pp, qq, pq = p0 * p0 + p1 * p1, q0 * q0 + q1 * q1, p0 * q0 + p1 * q1
+    mm = m0 * m0 + m1 * m1
+    if not (pq > 0.0 and pp > 0.0 and qq > 0.0 and c > 1e-6 * mm):
+        return True
+    bp, bq = m0 * p0 + m1 * p1, m0 * q0 + m1 * q1
+    shrink = 1.0 - 1e-9
+    if bp <= 0.0 and bp * bp >= pp * c * shrink:
+        return True
+    if bq <= 0.0 and bq * bq >= qq * c * shrink:
+        return True
+    # -m within the sector from p to q (less than 90 deg wide).
+    cross_pq = p0 * q1 - p1 * q0
+    slack = 1e-9 * math.sqrt(pp * qq * mm) * math.sqrt(pp + qq) * abs(cross_pq)
+    return ((m0 * p1 - m1 * p0) * cross_pq >= -slack and (m1 * q0 - m0 * q1) * cross_pq >= -slack
+            and m0 * (p0 + q0) + m1 * (p1 + q1) < 0.0)
+
+
+@inline_jit
+def cast_rays(o0, o1, o2, directions, column, world, row, best):
     """Lower ``best[ray]`` to the distance along each ray to obstacle ``row``, where it is nearer.
 
     ``directions`` has shape (4, n_rays): unit directions in I, one row per component, and
     in the fourth row 1 / (d0^2 + d1^2) (for the cylinders' quadratic);
     the rays start at (o0, o1, o2) in I. One loop per kind of obstacle, with no call in
     it, so that it compiles to SIMD code; the tests are those of :func:`ray_distance`.
+    ``column`` > 0: the rays come in columns of ``column`` rays of one azimuth, elevations
+    ascending (:func:`quadawc.sensor.ray_directions`), and a cylinder skips the columns
+    that cannot meet it (:func:`_column_may_meet_cylinder`); 0: no such structure.
     """
     kind = int(world[row, 0])
     c0, c1, c2 = world[row, 1], world[row, 2], world[row, 3]
@@ -241,23 +276,34 @@ def cast_rays(o0, o1, o2, directions, world, row, best):
         for ray in range(n_rays):
             t = _ray_sphere(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0)
             best[ray] = min(best[ray], t)
-    elif kind == BOX:
+        return best
+    if kind == BOX:
         for ray in range(n_rays):
             t = _ray_box(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0, s1,
                          s2)
             best[ray] = min(best[ray], t)
-    elif o2 < s1 or o2 > s2:  # a cylinder seen from above or below: side and caps
-        for ray in range(n_rays):
-            t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], directions[3, ray],
-                              c0, c1, s0, s1,
-                              s2)
-            best[ray] = min(best[ray], t)
-    else:  # from within its height: the side only (see _ray_cylinder), tested once outside the loop
-        for ray in range(n_rays):
-            t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
-                                   directions[3, ray], c0, c1,
-                                   s0, s1, s2)
-            best[ray] = min(best[ray], t)
+        return best
+    caps = o2 < s1 or o2 > s2  # seen from above or below: side and caps; else the side only (see _ray_cylinder)
+    m0, m1 = o0 - c0, o1 - c1
+    c = m0 * m0 + m1 * m1 - s0 * s0
+    cull = column > 0 and n_rays % column == 0
+    span = column if cull else max(n_rays, 1)
+    for start in range(0, n_rays, span):
+        last = start + span - 1
+        if cull and not _column_may_meet_cylinder(directions[0, start], directions[1, start], directions[0, last],
+                                                  directions[1, last], m0, m1, c):
+            continue
+        # Unsigned indices: Numba then wraps no negative index, and the loops stay SIMD.
+        if caps:
+            for ray in range(np.uint64(start), np.uint64(start + span)):
+                t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
+                                  directions[3, ray], c0, c1, s0, s1, s2)
+                best[ray] = min(best[ray], t)
+        else:
+            for ray in range(np.uint64(start), np.uint64(start + span)):
+                t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
+                                       directions[3, ray], c0, c1, s0, s1, s2)
+                best[ray] = min(best[ray], t)
     return best
 
 

@@ -2,8 +2,11 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from quadawc import Box, Cylinder, Sensor, Sphere
+from quadawc.dynamics import rotation_matrix
 from quadawc.sensor import ray_directions, scan
 from quadawc.world import encode_world, ray_distance, signed_distance, world_clearance
 
@@ -62,11 +65,11 @@ def test_scan_returns_points_in_body_frame():
     # Yawed +90 deg: the wall, along +i in I, lies along -b2 in B.
     psi = math.pi / 2
     rotation = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
-    n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 5.0, 0.0, world, rng, out)
+    n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng, out)
     assert n == 1
     np.testing.assert_allclose(out[0], [0.0, -2.0, 0.0], atol=1e-12)
     # Out of range: nothing.
-    assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 5.0, 0.0, world, rng, out) == 0
+    assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng, out) == 0
 
 
 def test_range_noise_is_seeded_and_has_the_requested_spread():
@@ -78,7 +81,7 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
     def noisy(seed):
         out = np.empty((len(directions), 3))
         rng = np.array([seed], dtype=np.int64)
-        n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 5.0, 0.05, world, rng, out)
+        n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.05, world, rng, out)
         return np.linalg.norm(out[:n], axis=1)
 
     a, b, c = noisy(7), noisy(7), noisy(8)
@@ -86,3 +89,43 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
     assert not np.array_equal(a, c)
     assert a.mean() == pytest.approx(3.0, abs=3 * 0.05 / math.sqrt(len(a)) + 1e-3)
     assert a.std() == pytest.approx(0.05, rel=0.2)
+
+
+def test_rays_per_azimuth_counts_the_consecutive_rays_of_one_azimuth():
+    from quadawc.sensor import rays_per_azimuth
+
+    for sensor in (Sensor(), Sensor(elevation_fov_deg=0), Sensor(elevation_fov_deg=30, elevation_resolution_deg=10)):
+        column = rays_per_azimuth(sensor)
+        d = ray_directions(sensor).reshape(-1, column, 3)  # (azimuths, elevations, 3)
+        azimuth = np.arctan2(d[..., 1], d[..., 0])
+        np.testing.assert_allclose(azimuth, azimuth[:, :1].repeat(column, axis=1), atol=1e-12)
+        assert np.all(np.diff(-d[..., 2], axis=1) > 0)  # elevation (up = -b3) ascending
+    assert rays_per_azimuth(Sensor()) == 13
+
+
+@st.composite
+def poses(draw):
+    """A position near, beside or above the pillars, and any attitude up to steep tilts."""
+    x = draw(st.floats(-1.0, 5.0))
+    y = draw(st.floats(-1.0, 4.0))
+    z = draw(st.floats(-2.0, 7.0))
+    phi, theta = draw(st.floats(-1.3, 1.3)), draw(st.floats(-1.3, 1.3))
+    psi = draw(st.floats(-math.pi, math.pi))
+    return np.array([x, y, z]), rotation_matrix(phi, theta, psi, np.empty((3, 3)))
+
+
+@given(poses(), st.sampled_from([0.3, 0.05, 1.0]))
+@settings(max_examples=300, deadline=None)
+def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius):
+    # The scan skips the columns of rays that cannot meet a cylinder: bit for bit the
+    # points of the scan that tests every ray.
+    position, rotation = pose
+    sensor = Sensor()
+    directions = np.ascontiguousarray(ray_directions(sensor).T)
+    world = encode_world([Cylinder((1.48, 1.2), radius, (0.0, 5.0)), Cylinder((2.32, 0.8), 0.3, (0.0, 5.0)),
+                          Cylinder((position[0] + 0.31, position[1]), 0.3, (0.0, 5.0))])  # one just beside
+    n = directions.shape[1]
+    culled, full = np.empty((n, 3)), np.empty((n, 3))
+    k = scan(position, rotation, directions, 13, 5.0, 0.0, world, np.ones(1, dtype=np.int64), culled)
+    assert k == scan(position, rotation, directions, 0, 5.0, 0.0, world, np.ones(1, dtype=np.int64), full)
+    np.testing.assert_array_equal(culled[:k], full[:k])
