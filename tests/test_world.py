@@ -114,18 +114,25 @@ def poses(draw):
     return np.array([x, y, z]), rotation_matrix(phi, theta, psi, np.empty((3, 3)))
 
 
-@given(poses(), st.sampled_from([0.3, 0.05, 1.0]))
+SENSORS = (Sensor(), Sensor(elevation_fov_deg=0), Sensor(elevation_fov_deg=180, elevation_resolution_deg=15),
+           Sensor(azimuth_fov_deg=90, azimuth_resolution_deg=2, elevation_fov_deg=20, elevation_resolution_deg=5))
+
+
+@given(poses(), st.sampled_from([0.3, 0.05, 1.0]), st.sampled_from(SENSORS))
 @settings(max_examples=300, deadline=None)
-def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius):
+def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius, sensor):
     # The scan skips the columns of rays that cannot meet a cylinder: bit for bit the
-    # points of the scan that tests every ray.
+    # points of the scan that tests every ray, for sensors with one elevation, with
+    # vertical rays, and with a narrow field of view.
+    from quadawc.sensor import rays_per_azimuth
+
     position, rotation = pose
-    sensor = Sensor()
     directions = np.ascontiguousarray(ray_directions(sensor).T)
     world = encode_world([Cylinder((1.48, 1.2), radius, (0.0, 5.0)), Cylinder((2.32, 0.8), 0.3, (0.0, 5.0)),
                           Cylinder((position[0] + 0.31, position[1]), 0.3, (0.0, 5.0))])  # one just beside
     n = directions.shape[1]
     culled, full = np.empty((n, 3)), np.empty((n, 3))
-    k = scan(position, rotation, directions, 13, 5.0, 0.0, world, np.ones(1, dtype=np.int64), culled)
+    k = scan(position, rotation, directions, rays_per_azimuth(sensor), 5.0, 0.0, world, np.ones(1, dtype=np.int64),
+             culled)
     assert k == scan(position, rotation, directions, 0, 5.0, 0.0, world, np.ones(1, dtype=np.int64), full)
     np.testing.assert_array_equal(culled[:k], full[:k])
