@@ -21,6 +21,7 @@ from numba import types
 from numba.extending import overload
 
 from .._jit import inline_jit, jit
+from ..awc import tuple4
 from ..saturation import wrench_from_squared_speeds
 from . import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
 from . import clip, dynamic, paper_static
@@ -96,7 +97,7 @@ def allocate_flight_stack(code, option, nominal, vehicle, work):
     if not same:
         change = (commanded[0] - nominal[0], commanded[1] - nominal[1], commanded[2] - nominal[2],
                   commanded[3] - nominal[3])
-    return 0.0, change, (squared[0], squared[1], squared[2], squared[3]), (0, 0, 0, 0)
+    return 0.0, change, tuple4(squared), (0, 0, 0, 0)
 
 
 def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
