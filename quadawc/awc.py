@@ -177,7 +177,8 @@ def solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess):
         Bounds of the squared propeller speeds ((rad/s)^2).
     guess : 4-tuple of int
         The region (-1, 0, +1 per propeller) to try first, e.g. the last step's; all zeros:
-        no guess. It only changes how fast the iteration ends, not its answer.
+        no guess. It changes how fast the iteration ends, and the answer only within the
+        tolerance with which a region is accepted (1e-9 w_max^2 in the squared speeds).
 
     Returns
     -------

@@ -136,10 +136,17 @@ def test_the_first_guess_changes_nothing_but_the_work(values, guess):
     solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, status, unguessed)
     region = status.copy()
     status = np.array(guess, dtype=np.int64)
-    assert solve_static_awc_into(nominal, gains, g, vehicle.params(), lower, upper, status, guessed) < 1e-9
-    np.testing.assert_allclose(guessed, unguessed, atol=1e-9)
+    # The solver accepts a region within 1e-9 w_max^2 of the squared speeds; in a wrench that
+    # is at most max(K) * 4 max(k, k l, b) * 1e-9 w_max^2 (8e-8 here). A command at a region's
+    # boundary (found by hypothesis: zero thrust, 1.8e-10 N m of yaw) meets the solution
+    # from either side of it, within that bound.
+    p = vehicle.params()
+    bound = gains.max() * 4 * max(p.thrust_coefficient, p.thrust_coefficient * p.arm_length,
+                                  p.drag_coefficient) * 1e-9 * p.max_squared_speed
+    assert solve_static_awc_into(nominal, gains, g, p, lower, upper, status, guessed) < bound
+    np.testing.assert_allclose(guessed, unguessed, atol=bound)
     if np.any(unguessed != 0.0):  # saturated: both calls end in a region that holds the same solution
-        assert residual(vehicle, nominal, gains, guessed) < 1e-9
+        assert residual(vehicle, nominal, gains, guessed) < bound
     else:  # feasible: no AWC, and the region is reset to "no guess"
         assert not np.any(status) and not np.any(region)
 
