@@ -121,9 +121,10 @@ def test_loop_with_per_propeller_bounds_matches_brute_force(values, a, b):
 
 @given(nominal_values, st.tuples(*[st.sampled_from((-1, 0, 1))] * 4))
 @settings(max_examples=150, deadline=None)
-def test_the_first_guess_changes_nothing_but_the_work(values, guess):
+def test_the_first_guess_moves_the_answer_only_within_the_solver_tolerance(values, guess):
     # The closed loop passes the last step's region as the guess: any guess, right or
-    # wrong, must give the unique solution (the active set, or else all 81 regions).
+    # wrong, must give the unique solution (the active set, or else all 81 regions), to the
+    # tolerance with which the solver accepts a region.
     from quadawc.awc import loop_matrix, solve_static_awc_into
 
     vehicle = Vehicle()
