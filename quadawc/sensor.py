@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import jit
-from .world import cast_rays as _cast_rays, signed_distance
+from ._jit import inline_jit, jit
+from .world import cast_rays, columns_may_meet, signed_distance
 
 __all__ = ["Sensor", "ray_directions", "scan", "normal_sample"]
 
@@ -121,8 +121,48 @@ def normal_sample(rng):
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
+@inline_jit
+def _rays_in_inertial_frame(rotation, directions, start, stop, e, best):
+    """Rays ``start <= ray < stop`` in I (O' d_B) into rows 0-2 of ``e``, 1 / (e0^2 + e1^2) into row 3.
+
+    And their ``best`` (distances) set to inf.
+    """
+    r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
+    r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
+    r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
+    # Unsigned indices: Numba then wraps no negative index, and the loop stays SIMD.
+    for ray in range(np.uint64(start), np.uint64(stop)):
+        d0, d1, d2 = directions[0, ray], directions[1, ray], directions[2, ray]
+        e0 = r00 * d0 + r10 * d1 + r20 * d2
+        e1 = r01 * d0 + r11 * d1 + r21 * d2
+        e[0, ray] = e0
+        e[1, ray] = e1
+        e[2, ray] = r02 * d0 + r12 * d1 + r22 * d2
+        e[3, ray] = 1.0 / (e0 * e0 + e1 * e1)  # shared by all cylinders (see quadawc.world.cast_rays)
+        best[ray] = math.inf
+
+
+@inline_jit
+def _column_ends(rotation, directions, span, n_columns, ends):
+    """Horizontal directions in I of each column's first and last rays, into ``ends``.
+
+    The layout of :func:`quadawc.world.columns_may_meet`.
+    """
+    r00, r01 = rotation[0, 0], rotation[0, 1]
+    r10, r11 = rotation[1, 0], rotation[1, 1]
+    r20, r21 = rotation[2, 0], rotation[2, 1]
+    for j in range(n_columns):
+        first, last = j * span, j * span + span - 1
+        d0, d1, d2 = directions[0, first], directions[1, first], directions[2, first]
+        ends[0, j] = r00 * d0 + r10 * d1 + r20 * d2
+        ends[1, j] = r01 * d0 + r11 * d1 + r21 * d2
+        d0, d1, d2 = directions[0, last], directions[1, last], directions[2, last]
+        ends[2, j] = r00 * d0 + r10 * d1 + r20 * d2
+        ends[3, j] = r01 * d0 + r11 * d1 + r21 * d2
+
+
 @jit
-def scan(position, rotation, directions, column, max_range, noise_std, world, rng, out):
+def scan(position, rotation, directions, column, max_range, noise_std, world, rng, work, out):
     """One scan: the points hit by the rays, relative to the vehicle and resolved in B (m).
 
     Parameters
@@ -142,6 +182,8 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     world : ndarray, shape (n_obstacles, 8)
     rng : ndarray of int64, shape (1,)
         Noise generator state, advanced in place.
+    work : ndarray, shape (9, n_rays)
+        Scratch: the rays in I, the distances along them, the columns' ends.
     out : ndarray, shape (n_rays, 3)
         Receives the points in B in its first rows, in the order of the rays.
 
@@ -152,9 +194,13 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     Notes
     -----
     The same ray tests as :func:`quadawc.world.ray_distance`, in the other loop order:
-    for each obstacle, one loop over all rays with a single kind of test, which the
-    compiler turns into SIMD code. An obstacle whose nearest point is out of range is
-    skipped, since no ray could hit it within range; with none in range, no ray is cast.
+    for each obstacle in range (one whose nearest point is out of range is skipped, since
+    no ray could hit it within range), one loop over each run of consecutive columns of
+    rays that it may meet (:func:`quadawc.world.columns_may_meet`: a cylinder skips the
+    columns that cannot meet it), with a single kind of test, which the compiler turns
+    into SIMD code. A column is turned into I when a first obstacle may meet it, and a
+    column that none may meet is neither turned nor cast. Without columns (``column``
+    0), all the rays are one column.
     """
     n_rays = directions.shape[1]
     o0, o1, o2 = position[0], position[1], position[2]
@@ -162,33 +208,47 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     for row in range(world.shape[0]):
         if signed_distance(o0, o1, o2, world, row) <= max_range:
             in_range += 1
-    if in_range == 0:
+    if in_range == 0 or n_rays == 0:
         return 0
-    # Directions in I, O' d_B, one row per component (contiguous for SIMD).
-    r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
-    r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
-    r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
-    e = np.empty((4, n_rays))
-    for ray in range(n_rays):
-        d0, d1, d2 = directions[0, ray], directions[1, ray], directions[2, ray]
-        e0 = r00 * d0 + r10 * d1 + r20 * d2
-        e1 = r01 * d0 + r11 * d1 + r21 * d2
-        e[0, ray] = e0
-        e[1, ray] = e1
-        e[2, ray] = r02 * d0 + r12 * d1 + r22 * d2
-        e[3, ray] = 1.0 / (e0 * e0 + e1 * e1)  # shared by all cylinders (see quadawc.world.cast_rays)
-    best = np.full(n_rays, math.inf)
+    cull = column > 0 and n_rays % column == 0
+    span = column if cull else n_rays
+    n_columns = n_rays // span
+    e = work[0:4]
+    best = work[4]
+    ends = work[5:9]
+    if cull:
+        _column_ends(rotation, directions, span, n_columns, ends)
+    turned = np.zeros(n_columns, dtype=np.bool_)  # the column's rays are in e, and its best set
+    meets = np.ones(n_columns, dtype=np.bool_)
     for row in range(world.shape[0]):
-        if signed_distance(o0, o1, o2, world, row) <= max_range:
-            _cast_rays(o0, o1, o2, e, column, world, row, best)
+        if signed_distance(o0, o1, o2, world, row) > max_range:
+            continue
+        if cull:
+            columns_may_meet(ends, n_columns, o0, o1, world, row, meets)
+        j = 0
+        while j < n_columns:
+            if not meets[j]:
+                j += 1
+                continue
+            k = j  # the run of columns j..k-1 that the obstacle may meet
+            while k < n_columns and meets[k]:
+                if not turned[k]:
+                    _rays_in_inertial_frame(rotation, directions, k * span, k * span + span, e, best)
+                    turned[k] = True
+                k += 1
+            cast_rays(o0, o1, o2, e, j * span, k * span, world, row, best)
+            j = k
     n_points = 0
-    for ray in range(n_rays):
-        distance = best[ray]
-        if distance <= max_range:
-            if noise_std > 0.0:
-                distance = max(0.0, distance + noise_std * normal_sample(rng))
-            out[n_points, 0] = distance * directions[0, ray]
-            out[n_points, 1] = distance * directions[1, ray]
-            out[n_points, 2] = distance * directions[2, ray]
-            n_points += 1
+    for j in range(n_columns):
+        if not turned[j]:
+            continue
+        for ray in range(j * span, j * span + span):
+            distance = best[ray]
+            if distance <= max_range:
+                if noise_std > 0.0:
+                    distance = max(0.0, distance + noise_std * normal_sample(rng))
+                out[n_points, 0] = distance * directions[0, ray]
+                out[n_points, 1] = distance * directions[1, ray]
+                out[n_points, 2] = distance * directions[2, ray]
+                n_points += 1
     return n_points

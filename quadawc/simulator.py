@@ -232,6 +232,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     q_matrix = np.empty((3, 3))
     n_rays = directions.shape[1]
     scan_body = np.empty((n_rays, 3))
+    scan_work = np.empty((9, n_rays))
     points = np.empty((n_rays, 3))
     n_points = np.int64(0)
     n_inside = np.int64(0)
@@ -314,7 +315,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         # Sensor: points in B, registered in I with the pose at the scan.
         if step % settings.sensor_every == 0:
             n_points = scan(position, rotation, directions, settings.rays_per_azimuth, settings.sensor_range,
-                            settings.noise_std, world, rng, scan_body)
+                            settings.noise_std, world, rng, scan_work, scan_body)
             for j in range(n_points):
                 for i in range(3):
                     points[j, i] = (state[i] + rotation[0, i] * scan_body[j, 0] + rotation[1, i] * scan_body[j, 1]

@@ -27,6 +27,7 @@ __all__ = [
     "encode_world",
     "ray_distance",
     "cast_rays",
+    "columns_may_meet",
     "signed_distance",
     "world_clearance",
 ]
@@ -238,72 +239,77 @@ def _column_may_meet_cylinder(p0, p1, q0, q1, m0, m1, c):
     sector. Tolerances of 1e-9 make the test say True for a column within rounding of
     the cone. True, also, where the geometry is not that: a wide or near-vertical column,
     or an origin near or inside the circle.
+
+    Written without branches (``&``, ``|``), so that a loop over columns compiles to SIMD code.
     """
     pp, qq, pq = p0 * p0 + p1 * p1, q0 * q0 + q1 * q1, p0 * q0 + p1 * q1
     mm = m0 * m0 + m1 * m1
-    if not (pq > 0.0 and pp > 0.0 and qq > 0.0 and c > 1e-6 * mm):
-        return True
+    regular = (pq > 0.0) & (pp > 0.0) & (qq > 0.0) & (c > 1e-6 * mm)
     bp, bq = m0 * p0 + m1 * p1, m0 * q0 + m1 * q1
     shrink = 1.0 - 1e-9
-    if bp <= 0.0 and bp * bp >= pp * c * shrink:
-        return True
-    if bq <= 0.0 and bq * bq >= qq * c * shrink:
-        return True
+    p_in_cone = (bp <= 0.0) & (bp * bp >= pp * c * shrink)
+    q_in_cone = (bq <= 0.0) & (bq * bq >= qq * c * shrink)
     # -m within the sector from p to q (less than 90 deg wide).
     cross_pq = p0 * q1 - p1 * q0
     slack = 1e-9 * math.sqrt(pp * qq * mm) * math.sqrt(pp + qq) * abs(cross_pq)
-    return ((m0 * p1 - m1 * p0) * cross_pq >= -slack and (m1 * q0 - m0 * q1) * cross_pq >= -slack
-            and m0 * (p0 + q0) + m1 * (p1 + q1) < 0.0)
+    axis_in_sector = (((m0 * p1 - m1 * p0) * cross_pq >= -slack) & ((m1 * q0 - m0 * q1) * cross_pq >= -slack)
+                      & (m0 * (p0 + q0) + m1 * (p1 + q1) < 0.0))
+    return (not regular) | p_in_cone | q_in_cone | axis_in_sector
 
 
 @inline_jit
-def cast_rays(o0, o1, o2, directions, column, world, row, best):
-    """Lower ``best[ray]`` to the distance along each ray to obstacle ``row``, where it is nearer.
+def columns_may_meet(ends, n_columns, o0, o1, world, row, meets):
+    """Set ``meets[j]`` to whether obstacle ``row`` may meet column j of the rays from (o0, o1, .) in I.
+
+    ``ends`` has shape (4, >= n_columns): the horizontal directions in I of each column's
+    first ray (rows 0, 1) and last ray (rows 2, 3). Only cylinders are culled
+    (:func:`_column_may_meet_cylinder`); spheres and boxes may meet every column.
+    """
+    if int(world[row, 0]) != CYLINDER:
+        for j in range(n_columns):
+            meets[j] = True
+        return meets
+    m0, m1 = o0 - world[row, 1], o1 - world[row, 2]
+    radius = world[row, 4]
+    c = m0 * m0 + m1 * m1 - radius * radius
+    for j in range(np.uint64(0), np.uint64(n_columns)):
+        meets[j] = _column_may_meet_cylinder(ends[0, j], ends[1, j], ends[2, j], ends[3, j], m0, m1, c)
+    return meets
+
+
+@inline_jit
+def cast_rays(o0, o1, o2, directions, start, stop, world, row, best):
+    """Lower ``best[ray]``, ``start <= ray < stop``, to the distance along the ray to obstacle ``row`` where nearer.
 
     ``directions`` has shape (4, n_rays): unit directions in I, one row per component, and
     in the fourth row 1 / (d0^2 + d1^2) (for the cylinders' quadratic);
     the rays start at (o0, o1, o2) in I. One loop per kind of obstacle, with no call in
     it, so that it compiles to SIMD code; the tests are those of :func:`ray_distance`.
-    ``column`` > 0: the rays come in columns of ``column`` rays of one azimuth, elevations
-    ascending (:func:`quadawc.sensor.ray_directions`), and a cylinder skips the columns
-    that cannot meet it (:func:`_column_may_meet_cylinder`); 0: no such structure.
     """
     kind = int(world[row, 0])
     c0, c1, c2 = world[row, 1], world[row, 2], world[row, 3]
     s0, s1, s2 = world[row, 4], world[row, 5], world[row, 6]
-    n_rays = directions.shape[1]
+    # Unsigned indices: Numba then wraps no negative index, and the loops stay SIMD.
+    first, end = np.uint64(start), np.uint64(stop)
     if kind == SPHERE:
-        for ray in range(n_rays):
+        for ray in range(first, end):
             t = _ray_sphere(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0)
             best[ray] = min(best[ray], t)
-        return best
-    if kind == BOX:
-        for ray in range(n_rays):
+    elif kind == BOX:
+        for ray in range(first, end):
             t = _ray_box(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray], c0, c1, c2, s0, s1,
                          s2)
             best[ray] = min(best[ray], t)
-        return best
-    caps = o2 < s1 or o2 > s2  # seen from above or below: side and caps; else the side only (see _ray_cylinder)
-    m0, m1 = o0 - c0, o1 - c1
-    c = m0 * m0 + m1 * m1 - s0 * s0
-    cull = column > 0 and n_rays % column == 0
-    span = column if cull else max(n_rays, 1)
-    for start in range(0, n_rays, span):
-        last = start + span - 1
-        if cull and not _column_may_meet_cylinder(directions[0, start], directions[1, start], directions[0, last],
-                                                  directions[1, last], m0, m1, c):
-            continue
-        # Unsigned indices: Numba then wraps no negative index, and the loops stay SIMD.
-        if caps:
-            for ray in range(np.uint64(start), np.uint64(start + span)):
-                t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
-                                  directions[3, ray], c0, c1, s0, s1, s2)
-                best[ray] = min(best[ray], t)
-        else:
-            for ray in range(np.uint64(start), np.uint64(start + span)):
-                t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
-                                       directions[3, ray], c0, c1, s0, s1, s2)
-                best[ray] = min(best[ray], t)
+    elif o2 < s1 or o2 > s2:  # seen from above or below: side and caps; else the side only (see _ray_cylinder)
+        for ray in range(first, end):
+            t = _ray_cylinder(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
+                              directions[3, ray], c0, c1, s0, s1, s2)
+            best[ray] = min(best[ray], t)
+    else:
+        for ray in range(first, end):
+            t = _ray_cylinder_side(o0, o1, o2, directions[0, ray], directions[1, ray], directions[2, ray],
+                                   directions[3, ray], c0, c1, s0, s1, s2)
+            best[ray] = min(best[ray], t)
     return best
 
 

@@ -65,11 +65,13 @@ def test_scan_returns_points_in_body_frame():
     # Yawed +90 deg: the wall, along +i in I, lies along -b2 in B.
     psi = math.pi / 2
     rotation = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
-    n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng, out)
+    n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng,
+             np.empty((9, 4)), out)
     assert n == 1
     np.testing.assert_allclose(out[0], [0.0, -2.0, 0.0], atol=1e-12)
     # Out of range: nothing.
-    assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng, out) == 0
+    assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng,
+                np.empty((9, 4)), out) == 0
 
 
 def test_range_noise_is_seeded_and_has_the_requested_spread():
@@ -81,7 +83,8 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
     def noisy(seed):
         out = np.empty((len(directions), 3))
         rng = np.array([seed], dtype=np.int64)
-        n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.05, world, rng, out)
+        n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.05, world, rng,
+                 np.empty((9, len(directions))), out)
         return np.linalg.norm(out[:n], axis=1)
 
     a, b, c = noisy(7), noisy(7), noisy(8)
@@ -118,21 +121,57 @@ SENSORS = (Sensor(), Sensor(elevation_fov_deg=0), Sensor(elevation_fov_deg=180, 
            Sensor(azimuth_fov_deg=90, azimuth_resolution_deg=2, elevation_fov_deg=20, elevation_resolution_deg=5))
 
 
-@given(poses(), st.sampled_from([0.3, 0.05, 1.0]), st.sampled_from(SENSORS))
+def _scan(position, rotation, directions, column, world):
+    n = directions.shape[1]
+    out = np.empty((n, 3))
+    k = scan(position, rotation, directions, column, 5.0, 0.0, world, np.ones(1, dtype=np.int64), np.empty((9, n)), out)
+    return out[:k]
+
+
+@given(poses(), st.sampled_from([0.3, 0.05, 1.0]), st.sampled_from(SENSORS), st.booleans())
 @settings(max_examples=300, deadline=None)
-def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius, sensor):
+def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius, sensor, mixed):
     # The scan skips the columns of rays that cannot meet a cylinder: bit for bit the
     # points of the scan that tests every ray, for sensors with one elevation, with
-    # vertical rays, and with a narrow field of view.
+    # vertical rays, and with a narrow field of view; in a world of cylinders only, and
+    # with a sphere and a box among them (which every column may meet).
     from quadawc.sensor import rays_per_azimuth
 
     position, rotation = pose
     directions = np.ascontiguousarray(ray_directions(sensor).T)
-    world = encode_world([Cylinder((1.48, 1.2), radius, (0.0, 5.0)), Cylinder((2.32, 0.8), 0.3, (0.0, 5.0)),
-                          Cylinder((position[0] + 0.31, position[1]), 0.3, (0.0, 5.0))])  # one just beside
-    n = directions.shape[1]
-    culled, full = np.empty((n, 3)), np.empty((n, 3))
-    k = scan(position, rotation, directions, rays_per_azimuth(sensor), 5.0, 0.0, world, np.ones(1, dtype=np.int64),
-             culled)
-    assert k == scan(position, rotation, directions, 0, 5.0, 0.0, world, np.ones(1, dtype=np.int64), full)
-    np.testing.assert_array_equal(culled[:k], full[:k])
+    obstacles = [Cylinder((1.48, 1.2), radius, (0.0, 5.0)), Cylinder((2.32, 0.8), 0.3, (0.0, 5.0)),
+                 Cylinder((position[0] + 0.31, position[1]), 0.3, (0.0, 5.0))]  # one just beside
+    if mixed:
+        obstacles[1:1] = [Sphere((0.5, 3.0, 2.0), 0.6), Box((3.5, 2.5, 1.0), (0.4, 1.0, 2.0))]
+    world = encode_world(obstacles)
+    culled = _scan(position, rotation, directions, rays_per_azimuth(sensor), world)
+    np.testing.assert_array_equal(culled, _scan(position, rotation, directions, 0, world))
+
+
+def test_scan_finds_the_points_of_casting_each_ray_alone():
+    # Against quadawc.world.ray_distance, which casts one ray at all obstacles in turn (the
+    # other loop order, with no column culling), on poses along the Case 2 flight and a
+    # world of all three kinds. Equal to rounding: the compiled loops fuse multiply-adds
+    # differently.
+    from quadawc.scenarios import paper
+    from quadawc.sensor import rays_per_azimuth
+    from quadawc import simulate
+
+    scenario = paper(2, duration_s=12.0)
+    flight = simulate(scenario, log=100)
+    world = encode_world([*scenario.obstacles, Sphere((1.5, 2.2, 1.5), 0.4), Box((3.0, 1.6, 2.0), (0.3, 0.3, 1.0))])
+    directions_b = ray_directions(scenario.sensor)
+    directions = np.ascontiguousarray(directions_b.T)
+    checked = 0
+    poses = flight.to_dataframe()[["x", "y", "z", "phi", "theta", "psi"]].to_numpy()
+    for x, y, z, phi, theta, psi in poses:
+        position = np.array([x, y, z])
+        rotation = rotation_matrix(phi, theta, psi, np.empty((3, 3)))
+        directions_i = directions_b @ rotation  # O' d_B, one row per ray
+        distance = np.array([ray_distance(*position, *d, world) for d in directions_i])
+        hit = distance <= 5.0
+        expected = distance[hit, None] * directions_b[hit]
+        np.testing.assert_allclose(_scan(position, rotation, directions, rays_per_azimuth(scenario.sensor), world),
+                                   expected, rtol=0, atol=1e-9)
+        checked += int(hit.sum())
+    assert checked > 1000  # the flight sees the obstacles
