@@ -1,6 +1,6 @@
 """quadawc against RotorPy 3.0.0, side by side in the same process.
 
-Run: ``pip install ".[bench]"`` then ``python benchmarks/bench_rotorpy.py`` (about a minute).
+Run: ``pip install ".[bench]"`` then ``python benchmarks/bench_rotorpy.py`` (about five minutes).
 
 * One vehicle: RotorPy's ``Environment`` with its SE3 controller flying a 10 s circle at its
   default 100 Hz, against quadawc's paper scenario (Case 2, which flies 11 s before it
@@ -10,7 +10,10 @@ Run: ``pip install ".[bench]"`` then ``python benchmarks/bench_rotorpy.py`` (abo
   in vehicle-steps per second, each the best of three runs. quadawc is run both on the
   paper scenario (range sensor, guidance, gust) and obstacle-free (the same closed loop;
   the sensor sees nothing), the closest match to RotorPy's batch, which has no sensor or
-  guidance.
+  guidance. RotorPy's batch flies its circle for 10 s, as its single vehicle does (and
+  quadawc's flights last up to 15 s), and for 1 s: its throughput falls with the length
+  of a flight (``simulate_batch`` keeps every step's state in Python lists), so the
+  ratio is given against both.
 """
 
 from __future__ import annotations
@@ -28,6 +31,10 @@ import numpy as np  # noqa: E402
 
 import quadawc  # noqa: E402
 from quadawc.scenarios import paper  # noqa: E402
+
+
+BATCH_SIZES = (1, 100, 1000)
+ROTORPY_BATCH_SECONDS = (10.0, 1.0)
 
 
 def quadawc_single(repeats: int = 5) -> dict:
@@ -70,6 +77,10 @@ def quadawc_batch(n: int, obstacles: bool, mix=("clip", "paper-static"), repeats
     return {"wall_s": wall, "vehicle_steps": steps, "vehicle_steps_per_s": steps / wall}
 
 
+def _with_ratios(rate: float, peers: list) -> str:
+    return f"{rate:.3g} (" + " / ".join(f"{rate / peer:.0f}x" for peer in peers) + ")"
+
+
 def main() -> None:
     print(f"RotorPy {rotorpy_version()}, quadawc {quadawc.__version__}\n")
     rotor = time_rotorpy_single(10.0, repeats=3)
@@ -84,18 +95,25 @@ def main() -> None:
     print(f"\nquadawc is {rotor['wall_per_sim_s'] / ours['wall_per_sim_s']:.0f}x faster per simulated second "
           "while running 10x more control steps.\n")
     print("## Batches (vehicle-steps per second)\n")
+    print("RotorPy's batch, best of 3:\n")
+    rotor_rows, rotor_rate = [], {}
+    for n in BATCH_SIZES:
+        for seconds in ROTORPY_BATCH_SECONDS:
+            r = time_rotorpy_batch(n, seconds, repeats=3)
+            rotor_rate[n, seconds] = r["vehicle_steps_per_s"]
+            rotor_rows.append([n, f"{seconds:g} s circle", r["vehicle_steps"], f"{r['wall_s']:.3f}",
+                               f"{r['vehicle_steps_per_s']:.3g}"])
+    print(table(["N", "flight", "vehicle-steps", "wall (s)", "vehicle-steps/s"], rotor_rows))
+    print("\nquadawc, best of 3, and in parentheses its ratio to RotorPy's batch of the same N "
+          "flying 10 s / 1 s:\n")
     rows = []
-    for n in (1, 100, 1000):
-        r = time_rotorpy_batch(n, 1.0, repeats=3)
+    for n in BATCH_SIZES:
         runs = [quadawc_batch(n, obstacles=True), quadawc_batch(n, obstacles=True, mix=("clip",)),
                 quadawc_batch(n, obstacles=False)]
-        rows.append([n, f"{r['vehicle_steps_per_s']:.3g}"]
-                    + [f"{q['vehicle_steps_per_s']:.3g} ({q['vehicle_steps_per_s'] / r['vehicle_steps_per_s']:.0f}x)"
-                       for q in runs])
-    print(table(["N", "RotorPy batched rk4 (torch)", "quadawc, paper scenario, Cases 2/3 alternating",
-                 "quadawc, paper scenario, Case 2 only", "quadawc, obstacle-free, Cases 2/3"], rows))
-    print("\nIn parentheses: the ratio to RotorPy's batch in the same run.")
-
+        rows.append([n] + [_with_ratios(q["vehicle_steps_per_s"], [rotor_rate[n, s] for s in ROTORPY_BATCH_SECONDS])
+                           for q in runs])
+    print(table(["N", "paper scenario, Cases 2/3 alternating", "paper scenario, Case 2 only",
+                 "obstacle-free, Cases 2/3"], rows))
 
 if __name__ == "__main__":
     main()
