@@ -182,8 +182,8 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     world : ndarray, shape (n_obstacles, 8)
     rng : ndarray of int64, shape (1,)
         Noise generator state, advanced in place.
-    work : ndarray, shape (9, n_rays)
-        Scratch: the rays in I, the distances along them, the columns' ends.
+    work : ndarray, shape (11, n_rays)
+        Scratch: the rays in I, the distances along them, the columns' ends and flags.
     out : ndarray, shape (n_rays, 3)
         Receives the points in B in its first rows, in the order of the rays.
 
@@ -218,8 +218,11 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     ends = work[5:9]
     if cull:
         _column_ends(rotation, directions, span, n_columns, ends)
-    turned = np.zeros(n_columns, dtype=np.bool_)  # the column's rays are in e, and its best set
-    meets = np.ones(n_columns, dtype=np.bool_)
+    meets = work[9]  # 1.0 where the obstacle may meet column j
+    turned = work[10]  # 1.0 where column j's rays are in e, and their best set
+    for j in range(n_columns):
+        meets[j] = 1.0
+        turned[j] = 0.0
     for row in range(world.shape[0]):
         if signed_distance(o0, o1, o2, world, row) > max_range:
             continue
@@ -227,20 +230,20 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
             columns_may_meet(ends, n_columns, o0, o1, world, row, meets)
         j = 0
         while j < n_columns:
-            if not meets[j]:
+            if meets[j] == 0.0:
                 j += 1
                 continue
             k = j  # the run of columns j..k-1 that the obstacle may meet
-            while k < n_columns and meets[k]:
-                if not turned[k]:
+            while k < n_columns and meets[k] != 0.0:
+                if turned[k] == 0.0:
                     _rays_in_inertial_frame(rotation, directions, k * span, k * span + span, e, best)
-                    turned[k] = True
+                    turned[k] = 1.0
                 k += 1
             cast_rays(o0, o1, o2, e, j * span, k * span, world, row, best)
             j = k
     n_points = 0
     for j in range(n_columns):
-        if not turned[j]:
+        if turned[j] == 0.0:
             continue
         for ray in range(j * span, j * span + span):
             distance = best[ray]

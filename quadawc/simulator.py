@@ -232,7 +232,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     q_matrix = np.empty((3, 3))
     n_rays = directions.shape[1]
     scan_body = np.empty((n_rays, 3))
-    scan_work = np.empty((9, n_rays))
+    scan_work = np.empty((11, n_rays))
     points = np.empty((n_rays, 3))
     n_points = np.int64(0)
     n_inside = np.int64(0)

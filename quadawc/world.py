@@ -257,9 +257,9 @@ def _column_may_meet_cylinder(p0, p1, q0, q1, m0, m1, c):
     return (not regular) | p_in_cone | q_in_cone | axis_in_sector
 
 
-@inline_jit
+@jit
 def columns_may_meet(ends, n_columns, o0, o1, world, row, meets):
-    """Set ``meets[j]`` to whether obstacle ``row`` may meet column j of the rays from (o0, o1, .) in I.
+    """Set ``meets[j]`` to 1.0 where obstacle ``row`` may meet column j of the rays from (o0, o1, .) in I, else 0.0.
 
     ``ends`` has shape (4, >= n_columns): the horizontal directions in I of each column's
     first ray (rows 0, 1) and last ray (rows 2, 3). Only cylinders are culled
@@ -267,17 +267,17 @@ def columns_may_meet(ends, n_columns, o0, o1, world, row, meets):
     """
     if int(world[row, 0]) != CYLINDER:
         for j in range(n_columns):
-            meets[j] = True
+            meets[j] = 1.0
         return meets
     m0, m1 = o0 - world[row, 1], o1 - world[row, 2]
     radius = world[row, 4]
     c = m0 * m0 + m1 * m1 - radius * radius
     for j in range(np.uint64(0), np.uint64(n_columns)):
-        meets[j] = _column_may_meet_cylinder(ends[0, j], ends[1, j], ends[2, j], ends[3, j], m0, m1, c)
+        meets[j] = 1.0 if _column_may_meet_cylinder(ends[0, j], ends[1, j], ends[2, j], ends[3, j], m0, m1, c) else 0.0
     return meets
 
 
-@inline_jit
+@jit
 def cast_rays(o0, o1, o2, directions, start, stop, world, row, best):
     """Lower ``best[ray]``, ``start <= ray < stop``, to the distance along the ray to obstacle ``row`` where nearer.
 
