@@ -203,29 +203,28 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     0), all the rays are one column.
     """
     n_rays = directions.shape[1]
-    o0, o1, o2 = position[0], position[1], position[2]
-    in_range = 0
-    for row in range(world.shape[0]):
-        if signed_distance(o0, o1, o2, world, row) <= max_range:
-            in_range += 1
-    if in_range == 0 or n_rays == 0:
+    if n_rays == 0:
         return 0
+    o0, o1, o2 = position[0], position[1], position[2]
     cull = column > 0 and n_rays % column == 0
     span = column if cull else n_rays
     n_columns = n_rays // span
     e = work[0:4]
     best = work[4]
     ends = work[5:9]
-    if cull:
-        _column_ends(rotation, directions, span, n_columns, ends)
     meets = work[9]  # 1.0 where the obstacle may meet column j
     turned = work[10]  # 1.0 where column j's rays are in e, and their best set
-    for j in range(n_columns):
-        meets[j] = 1.0
-        turned[j] = 0.0
+    prepared = False  # at the first obstacle in range
     for row in range(world.shape[0]):
         if signed_distance(o0, o1, o2, world, row) > max_range:
             continue
+        if not prepared:
+            if cull:
+                _column_ends(rotation, directions, span, n_columns, ends)
+            for j in range(n_columns):
+                meets[j] = 1.0
+                turned[j] = 0.0
+            prepared = True
         if cull:
             columns_may_meet(ends, n_columns, o0, o1, world, row, meets)
         j = 0
@@ -241,6 +240,8 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
                 k += 1
             cast_rays(o0, o1, o2, e, j * span, k * span, world, row, best)
             j = k
+    if not prepared:  # no obstacle in range: no ray cast
+        return 0
     n_points = 0
     for j in range(n_columns):
         if turned[j] == 0.0:
