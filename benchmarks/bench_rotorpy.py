@@ -12,8 +12,8 @@ Run: ``pip install ".[bench]"`` then ``python benchmarks/bench_rotorpy.py`` (abo
   the sensor sees nothing), the closest match to RotorPy's batch, which has no sensor or
   guidance. RotorPy's batch flies its circle for 10 s, as its single vehicle does (and
   quadawc's flights last up to 15 s), and for 1 s, the length this benchmark flew
-  before; the ratio is given against both. (In three runs the two lengths gave rates
-  within 6 % of each other; one separate run gave 6.0e4 vehicle-steps/s at 1 s and
+  before; the ratio is given against both. (In four runs the two lengths gave rates
+  within 7 % of each other; one separate run gave 6.0e4 vehicle-steps/s at 1 s and
   4.7e4 at 10 s, N = 1000.)
 """
 
