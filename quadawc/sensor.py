@@ -18,7 +18,11 @@ import numpy as np
 from ._jit import inline_jit, jit
 from .world import cast_rays, columns_may_meet, signed_distance
 
-__all__ = ["Sensor", "ray_directions", "scan", "normal_sample"]
+__all__ = ["Sensor", "ray_directions", "scan", "normal_sample", "SCAN_WORK_ROWS"]
+
+#: Rows of the scratch array :func:`scan` takes (shape (SCAN_WORK_ROWS, n_rays)): the rays
+#: in I (4), their distances (1), the columns' ends (4) and two rows of column flags.
+SCAN_WORK_ROWS = 11
 
 
 @dataclass(frozen=True)
@@ -182,7 +186,7 @@ def scan(position, rotation, directions, column, max_range, noise_std, world, rn
     world : ndarray, shape (n_obstacles, 8)
     rng : ndarray of int64, shape (1,)
         Noise generator state, advanced in place.
-    work : ndarray, shape (11, n_rays)
+    work : ndarray, shape (SCAN_WORK_ROWS, n_rays)
         Scratch: the rays in I, the distances along them, the columns' ends and flags.
     out : ndarray, shape (n_rays, 3)
         Receives the points in B in its first rows, in the order of the rays.

@@ -44,7 +44,7 @@ from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
 from .strategies.dispatch import WORK_SIZE, allocate, family
 from .scenario import Scenario
-from .sensor import rays_per_azimuth, scan
+from .sensor import SCAN_WORK_ROWS, rays_per_azimuth, scan
 from .wind import encode_wind, tabulate_wind
 from .world import encode_world, world_clearance
 
@@ -232,7 +232,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     q_matrix = np.empty((3, 3))
     n_rays = directions.shape[1]
     scan_body = np.empty((n_rays, 3))
-    scan_work = np.empty((11, n_rays))
+    scan_work = np.empty((SCAN_WORK_ROWS, n_rays))
     points = np.empty((n_rays, 3))
     n_points = np.int64(0)
     n_inside = np.int64(0)

@@ -130,7 +130,7 @@ def leaf_calls() -> list:
     """
     from .guidance import repulsive_velocity
     from .scenarios import paper
-    from .sensor import scan
+    from .sensor import SCAN_WORK_ROWS, scan
     from .simulator import WIND_BLOCK, _log_row, N_COLUMNS, pack
     from .awc import loop_matrix
     from .wind import tabulate_wind
@@ -141,7 +141,8 @@ def leaf_calls() -> list:
     return [  # in the order the kernel reaches them
         (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
         (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.rays_per_azimuth, settings.sensor_range,
-                settings.noise_std, world, np.ones(1, dtype=np.int64), np.zeros((11, n)), np.zeros((n, 3)))),
+                settings.noise_std, world, np.ones(1, dtype=np.int64), np.zeros((SCAN_WORK_ROWS, n)),
+                np.zeros((n, 3)))),
         (repulsive_velocity, (np.zeros((n, 3)), np.int64(0), np.zeros(3), np.eye(3), guidance, np.zeros(3))),
         (tabulate_wind, (np.int64(0), settings.control_step, settings.substeps, wind_table, wind_series,
                          np.zeros((WIND_BLOCK * settings.substeps, 3)))),

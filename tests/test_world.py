@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from quadawc import Box, Cylinder, Sensor, Sphere
 from quadawc.dynamics import rotation_matrix
-from quadawc.sensor import ray_directions, scan
+from quadawc.sensor import SCAN_WORK_ROWS, ray_directions, scan
 from quadawc.world import encode_world, ray_distance, signed_distance, world_clearance
 
 
@@ -66,12 +66,12 @@ def test_scan_returns_points_in_body_frame():
     psi = math.pi / 2
     rotation = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
     n = scan(np.zeros(3), rotation, np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng,
-             np.empty((11, 4)), out)
+             np.empty((SCAN_WORK_ROWS, 4)), out)
     assert n == 1
     np.testing.assert_allclose(out[0], [0.0, -2.0, 0.0], atol=1e-12)
     # Out of range: nothing.
     assert scan(np.array([-4.0, 0, 0]), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.0, world, rng,
-                np.empty((11, 4)), out) == 0
+                np.empty((SCAN_WORK_ROWS, 4)), out) == 0
 
 
 def test_range_noise_is_seeded_and_has_the_requested_spread():
@@ -84,7 +84,7 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
         out = np.empty((len(directions), 3))
         rng = np.array([seed], dtype=np.int64)
         n = scan(np.zeros(3), np.eye(3), np.ascontiguousarray(directions.T), 1, 5.0, 0.05, world, rng,
-                 np.empty((11, len(directions))), out)
+                 np.empty((SCAN_WORK_ROWS, len(directions))), out)
         return np.linalg.norm(out[:n], axis=1)
 
     a, b, c = noisy(7), noisy(7), noisy(8)
@@ -124,7 +124,8 @@ SENSORS = (Sensor(), Sensor(elevation_fov_deg=0), Sensor(elevation_fov_deg=180, 
 def _scan(position, rotation, directions, column, world):
     n = directions.shape[1]
     out = np.empty((n, 3))
-    k = scan(position, rotation, directions, column, 5.0, 0.0, world, np.ones(1, dtype=np.int64), np.empty((11, n)), out)
+    k = scan(position, rotation, directions, column, 5.0, 0.0, world, np.ones(1, dtype=np.int64),
+             np.empty((SCAN_WORK_ROWS, n)), out)
     return out[:k]
 
 
