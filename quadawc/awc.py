@@ -16,6 +16,26 @@ settle within a few iterations it examines all 3^4 = 81 regions. The residual
 |u_A + K Dz(u_nom + u_A)| is returned so that the simulator can log it.
 With M = diag(k, kl, kl, b) H (H the 4x4 sign matrix, H H' = 4 I), G = H' K H / 4 does
 not depend on the vehicle; for positive gains it is symmetric positive definite.
+
+Readings of the AWC (a scenario's ``awc_deadzone`` and ``awc_loop``; :func:`static_awc`)
+--------------------------------------------------------------------------------------
+The plant is always the per-propeller saturation of Remark 4.2. What the *compensator*
+takes as the saturation, and how it treats its own loop, are choices the paper leaves open:
+
+* deadzone model. ``"propeller"``: Dz(v) = v - M clip(M^-1 v), the coupled deadzone of
+  (63)-(64) (Remark 4.2). ``"box"``: Dz_box(v) = v - sat_box(v), each channel clipped to
+  fixed limits, as eqs. (1)-(2), (59)-(62) and Figures 3-4 draw them. The box is each
+  channel's range over the propellers' box of squared speeds ([0, w_max^2]: T in
+  [0, 4 k w_max^2], |tau_1|, |tau_2| <= 2 k l w_max^2, |tau_3| <= 2 b w_max^2;
+  :func:`box_limits`), or limits a scenario gives.
+* loop. ``"exact"``: u_A = -K Dz(u_nom + u_A) solved exactly (Remark 4.1); on the box
+  it is per channel and has the closed form u_A = -K (I + K)^-1 Dz_box(u_nom).
+  ``"delayed"``: u_A(k) = -K Dz(u_nom(k) + u_A(k-1)), a one-step memory breaking the loop
+  as a discrete implementation does. ``"open"``: u_A = -K Dz(u_nom), no loop.
+
+Whatever the reading, :func:`static_awc` returns the residual |u_A + K Dz(u_nom + u_A)|
+of the compensator's own deadzone: zero (to rounding) for ``"exact"``, and how far from
+the loop's solution the other treatments are.
 """
 
 from __future__ import annotations
@@ -26,7 +46,15 @@ from ._jit import inline_jit, jit
 from .saturation import inverse_mixer, mixer, saturate
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
-           "rows4"]
+           "rows4", "box_limits", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES", "LOOPS",
+           "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP"]
+
+#: The AWC's deadzone models (a scenario's ``awc_deadzone``), as the kernel's codes.
+PROPELLER_DEADZONE, BOX_DEADZONE = 0, 1
+DEADZONES = {"box": BOX_DEADZONE, "propeller": PROPELLER_DEADZONE}
+#: The treatments of the AWC's algebraic loop (a scenario's ``awc_loop``), as the kernel's codes.
+EXACT_LOOP, DELAYED_LOOP, OPEN_LOOP = 0, 1, 2
+LOOPS = {"exact": EXACT_LOOP, "delayed": DELAYED_LOOP, "open": OPEN_LOOP}
 
 # Sign matrix H of the mixer, M = diag(k, kl, kl, b) H, eq. (64).
 _SIGNS = np.array(
@@ -267,3 +295,108 @@ def solve_static_awc(nominal, gains, vehicle, out):
     lower = np.zeros(4)
     upper = np.full(4, vehicle.max_squared_speed)
     return solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, np.zeros(4, dtype=np.int64), out)
+
+
+@jit
+def box_limits(lower, upper, vehicle):
+    """The box of the channel limits: each channel's range over the squared speeds' box.
+
+    With q_i in [lower_i, upper_i] ((rad/s)^2) and the mixer (64), T = k sum q_i,
+    tau_1 = k l (q_1 - q_2 - q_3 + q_4), tau_2 = k l (q_1 + q_2 - q_3 - q_4),
+    tau_3 = b (q_1 - q_2 + q_3 - q_4) range independently over
+    ``(box_lower, box_upper)``, two 4-tuples (N, N m). For [0, w_max^2] this is
+    T in [0, 4 k w_max^2], |tau_1|, |tau_2| <= 2 k l w_max^2, |tau_3| <= 2 b w_max^2, the
+    fixed limits of eqs. (1)-(2) and (59)-(62). Takes arrays or 4-tuples.
+    """
+    k = vehicle.thrust_coefficient
+    kl = k * vehicle.arm_length
+    b = vehicle.drag_coefficient
+    l0, l1, l2, l3 = lower[0], lower[1], lower[2], lower[3]
+    u0, u1, u2, u3 = upper[0], upper[1], upper[2], upper[3]
+    box_lower = (k * (l0 + l1 + l2 + l3), kl * (l0 - u1 - u2 + l3), kl * (l0 + l1 - u2 - u3), b * (l0 - u1 + l2 - u3))
+    box_upper = (k * (u0 + u1 + u2 + u3), kl * (u0 - l1 - l2 + u3), kl * (u0 + u1 - l2 - l3), b * (u0 - l1 + u2 - l3))
+    return box_lower, box_upper
+
+
+@jit
+def box_deadzone(v, box_lower, box_upper):
+    """Dz_box(v) = v - sat_box(v), eq. (2) per channel on the box limits; 4-tuples (N, N m)."""
+    return (v[0] - saturate(v[0], box_lower[0], box_upper[0]), v[1] - saturate(v[1], box_lower[1], box_upper[1]),
+            v[2] - saturate(v[2], box_lower[2], box_upper[2]), v[3] - saturate(v[3], box_lower[3], box_upper[3]))
+
+
+@jit
+def propeller_deadzone(v, vehicle, lower, upper):
+    """Dz(v) = v - M clip(M^-1 v), the coupled deadzone of Remark 4.2 (4-tuples; N, N m).
+
+    Computed as M (q - clip(q)), exactly zero where no squared speed is clipped.
+    """
+    q0, q1, q2, q3 = inverse_mixer(v[0], v[1], v[2], v[3], vehicle)
+    return mixer(q0 - saturate(q0, lower[0], upper[0]), q1 - saturate(q1, lower[1], upper[1]),
+                 q2 - saturate(q2, lower[2], upper[2]), q3 - saturate(q3, lower[3], upper[3]), vehicle)
+
+
+@jit
+def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, deadzone_model, loop, previous,
+               guess):
+    """The static AWC term u_A under a reading: deadzone model and loop treatment (see the module).
+
+    Parameters
+    ----------
+    nominal : 4-tuple of float
+        u_nom (N, N m).
+    gains : 4-tuple of float
+        [K_A, K_a1, K_a2, K_a3].
+    g : 4-tuple of 4-tuples of float
+        :func:`loop_matrix` of ``gains`` (used by the exact propeller loop).
+    vehicle : VehicleParams
+    lower, upper : 4-tuples of float
+        Bounds of the squared propeller speeds of the propeller deadzone ((rad/s)^2).
+    box_lower, box_upper : 4-tuples of float
+        Channel limits of the box deadzone (N, N m), e.g. :func:`box_limits`.
+    deadzone_model : int
+        :data:`PROPELLER_DEADZONE` or :data:`BOX_DEADZONE`.
+    loop : int
+        :data:`EXACT_LOOP`, :data:`DELAYED_LOOP` or :data:`OPEN_LOOP`.
+    previous : 4-tuple of float
+        u_A of the previous control step (the delayed loop's memory; zeros at the start).
+    guess : 4-tuple of int
+        The exact propeller loop's region of the previous step (:func:`solve_static_awc_loop`).
+
+    Returns
+    -------
+    residual : float
+        max |u_A + K Dz(u_nom + u_A)| with the model's Dz (N, N m).
+    awc : 4-tuple of float
+        u_A = [T_A, tau_A].
+    region : 4-tuple of int
+        The exact propeller loop's region (``guess`` otherwise), the next step's guess.
+    """
+    if deadzone_model == PROPELLER_DEADZONE:
+        if loop == EXACT_LOOP:
+            return solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess)
+        v = nominal
+        if loop == DELAYED_LOOP:
+            v = (nominal[0] + previous[0], nominal[1] + previous[1], nominal[2] + previous[2],
+                 nominal[3] + previous[3])
+        d = propeller_deadzone(v, vehicle, lower, upper)
+        awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
+        return awc_residual(nominal, awc, gains, vehicle, lower, upper), awc, guess
+    # The box: each channel alone. Exact: v + K_i dz_i(v) = u_nom,i has the unique solution
+    # with dz_i(v) = dz_i(u_nom,i) / (1 + K_i), so u_A = -K (I + K)^-1 Dz_box(u_nom).
+    if loop == DELAYED_LOOP:
+        d = box_deadzone((nominal[0] + previous[0], nominal[1] + previous[1], nominal[2] + previous[2],
+                          nominal[3] + previous[3]), box_lower, box_upper)
+        awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
+    else:
+        d = box_deadzone(nominal, box_lower, box_upper)
+        if loop == EXACT_LOOP:
+            awc = (-gains[0] / (1.0 + gains[0]) * d[0], -gains[1] / (1.0 + gains[1]) * d[1],
+                   -gains[2] / (1.0 + gains[2]) * d[2], -gains[3] / (1.0 + gains[3]) * d[3])
+        else:
+            awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
+    r = box_deadzone((nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3]),
+                     box_lower, box_upper)
+    residual = max(abs(awc[0] + gains[0] * r[0]), abs(awc[1] + gains[1] * r[1]), abs(awc[2] + gains[2] * r[2]),
+                   abs(awc[3] + gains[3] * r[3]), 0.0)
+    return residual, awc, guess

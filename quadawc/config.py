@@ -1,7 +1,9 @@
 """Scenario files: TOML in, frozen :class:`~quadawc.scenario.Scenario` out, with exact errors.
 
 A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
-``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``start_m``,
+``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``awc_deadzone``
+(``"box"`` or ``"propeller"``), ``awc_loop`` (``"exact"``, ``"delayed"`` or ``"open"``),
+``awc_box_limits`` (4 numbers), ``start_m``,
 ``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
 the LMI-designed gains), ``[[obstacles]]`` (each with ``type = "sphere" | "box" |
@@ -39,7 +41,8 @@ _TABLES = {"vehicle": Vehicle, "gains": Gains, "guidance": Guidance, "sensor": S
 _OBSTACLES = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
 _WINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
           "dryden": DrydenTurbulence}
-_TOP_LEVEL = {"name", "case", "saturation", "strategy", "start_m", "destination_m", "obstacles", "wind", *_TABLES}
+_TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
+              "destination_m", "obstacles", "wind", *_TABLES}
 
 
 def _type_name(value: Any) -> str:
@@ -172,7 +175,8 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         parts["obstacles"] = _build_list(data["obstacles"], _OBSTACLES, "obstacles")
     if "wind" in data:
         parts["wind"] = _build_list(data["wind"], _WINDS, "wind", gust_magnitude)
-    for key, annotation in (("name", str), ("saturation", bool), ("strategy", str),
+    for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),
+                            ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
                             ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float])):
         if key in data:
             parts[key] = _convert(data[key], annotation, key)

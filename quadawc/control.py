@@ -53,6 +53,11 @@ class ControlParams(NamedTuple):
     k_v: float  # 1/s, K_V of (49)
     differentiator_gain: float  # (1 - exp(-h/tau_d)) / h, 1/s
     dynamic_rates: np.ndarray  # (4,), 1/s, Lambda of the dynamic AWC (quadawc.strategies.dynamic)
+    awc_deadzone: int  # the AWC's deadzone model, quadawc.awc.PROPELLER_DEADZONE or BOX_DEADZONE
+    awc_loop: int  # the AWC loop's treatment, quadawc.awc.EXACT_LOOP, DELAYED_LOOP or OPEN_LOOP
+    awc_box_lower: tuple  # 4 floats, N and N m: the box deadzone's lower channel limits
+    awc_box_upper: tuple  # 4 floats, N and N m: its upper channel limits
+    awc_box_fixed: bool  # the scenario gave the box: a rate-aware AWC does not narrow it
 
 
 def differentiator_gain(time_constant: float, step: float) -> float:

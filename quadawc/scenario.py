@@ -13,16 +13,20 @@ from typing import Union
 
 import numpy as np
 
+from .awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, box_limits
 from .sensor import Sensor
 from .strategies import STRATEGIES as _STRATEGIES
 from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from .world import Box, Cylinder, Obstacle, Sphere, encode_world, signed_distance
 
-__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "WindModel"]
+__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel"]
 
 #: Saturation-handling strategies available to a run (with ``saturation=True``).
 STRATEGIES = tuple(_STRATEGIES)
+#: The AWC's deadzone models and loop treatments (``Scenario.awc_deadzone``, ``Scenario.awc_loop``).
+AWC_DEADZONES = tuple(_DEADZONES)
+AWC_LOOPS = tuple(_LOOPS)
 
 WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
 
@@ -234,7 +238,27 @@ class Scenario:
     saturation : bool
         Whether the propellers saturate (False: the commanded wrench acts, Case 1).
     strategy : str
-        Saturation handling when ``saturation``: "clip" (Case 2) or "paper-static" (Case 3).
+        Saturation handling when ``saturation``: "clip" (Case 2), "paper-static" (Case 3), or
+        another of :data:`STRATEGIES`.
+    awc_deadzone : {"box", "propeller"}
+        What the static AWC takes as the saturation (``paper-static``, ``paper-static-rate``,
+        ``dynamic``; see :mod:`quadawc.awc`): "box", fixed channel limits derived from w_max,
+        T in [0, 4 k w_max^2], |tau_1|, |tau_2| <= 2 k l w_max^2, |tau_3| <= 2 b w_max^2, as
+        the paper's theory (eqs. (1)-(2), (59)-(62), Figures 3-4) draws them; "propeller",
+        the coupled deadzone of the per-propeller saturation (63)-(64), as Remark 4.2 reads.
+        The vehicle is saturated per propeller either way. For ``dynamic`` it is the deadzone
+        that drives the anti-windup model (the lost wrench through the propellers, or
+        Dz_box of the command). Other strategies ignore it.
+    awc_loop : {"exact", "delayed", "open"}
+        How ``paper-static`` and ``paper-static-rate`` treat the algebraic loop
+        u_A = -K Dz(u_nom + u_A): solved exactly (Remark 4.1), broken by a one-step memory
+        (u_A of the previous control step inside Dz), or left open (u_A = -K Dz(u_nom)).
+        Other strategies have no such loop and ignore it.
+    awc_box_limits : 4 floats or None
+        [T_max, tau1_max, tau2_max, tau3_max] (N, N m, N m, N m) of the box deadzone, in
+        place of the ones derived from the vehicle: T in [0, T_max], |tau_i| <= tau_i_max.
+        None (default): derived from the vehicle (and, for ``paper-static-rate``, narrowed
+        each step to what the propellers can reach; a given box is used as it is).
     simulation : Simulation
     """
 
@@ -249,6 +273,9 @@ class Scenario:
     destination_m: tuple[float, float, float] = (1.0, 0.0, 0.0)
     saturation: bool = True
     strategy: str = "paper-static"
+    awc_deadzone: str = "box"
+    awc_loop: str = "exact"
+    awc_box_limits: tuple[float, float, float, float] | None = None
     simulation: Simulation = field(default_factory=Simulation)
 
     def __post_init__(self) -> None:
@@ -266,6 +293,16 @@ class Scenario:
             raise ValueError(f"saturation: expected true or false, got {self.saturation!r}")
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)}, got {self.strategy!r}")
+        if not isinstance(self.awc_deadzone, str) or self.awc_deadzone not in AWC_DEADZONES:
+            raise ValueError(f"awc_deadzone: expected one of {', '.join(AWC_DEADZONES)}, got {self.awc_deadzone!r}")
+        if not isinstance(self.awc_loop, str) or self.awc_loop not in AWC_LOOPS:
+            raise ValueError(f"awc_loop: expected one of {', '.join(AWC_LOOPS)}, got {self.awc_loop!r}")
+        if self.awc_box_limits is not None:
+            limits = _vector("awc_box_limits", self.awc_box_limits, 4)
+            if any(v <= 0 for v in limits):
+                raise ValueError(f"awc_box_limits: must all be positive (T_max, tau1_max, tau2_max, tau3_max in N and "
+                                 f"N m), got {list(limits)}")
+            object.__setattr__(self, "awc_box_limits", limits)
         world = encode_world(self.obstacles)
         for name in ("start_m", "destination_m"):
             point = np.array(getattr(self, name))
@@ -280,6 +317,20 @@ class Scenario:
         # Rates must divide the control rate: checked here so that a bad scenario fails early.
         self.simulation.steps_per(self.sensor.rate_hz, "sensor.rate_hz")
         self.simulation.steps_per(self.guidance.rate_hz, "guidance.rate_hz")
+
+    def awc_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(lower, upper) channel limits of the box deadzone, [T, tau1, tau2, tau3] (N, N m).
+
+        ``awc_box_limits`` if given, else each channel's range over the propellers' box
+        [0, w_max^2] (:func:`quadawc.awc.box_limits`).
+        """
+        if self.awc_box_limits is not None:
+            t, r, p, y = self.awc_box_limits
+            return (0.0, -r, -p, -y), (t, r, p, y)
+        w2 = self.vehicle.max_propeller_speed_rad_s ** 2
+        # The plain-Python body of the compiled function: one formula, no compilation here.
+        lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (w2,) * 4, self.vehicle.params())
+        return tuple(float(v) for v in lower), tuple(float(v) for v in upper)
 
     @property
     def case(self) -> int | None:

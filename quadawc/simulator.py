@@ -26,7 +26,7 @@ import numpy as np
 
 from ._jit import jit
 from .actuators import has_motor_dynamics, motor_step, reachable_squared_speeds
-from .awc import loop_matrix, rows4, tuple4
+from .awc import BOX_DEADZONE, DEADZONES, LOOPS, box_deadzone, box_limits, loop_matrix, rows4, tuple4
 from .control import (
     ControlParams,
     attitude_control,
@@ -274,6 +274,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     region = (np.int64(0), np.int64(0), np.int64(0), np.int64(0))  # the static AWC's, kept between steps
     lower = np.zeros(4)
     upper = np.full(4, vehicle.max_squared_speed)
+    box_lower, box_upper = gains.awc_box_lower, gains.awc_box_upper  # the box deadzone's channel limits
+    reading = (gains.awc_deadzone, gains.awc_loop)
     rate_aware = strategy.code == PAPER_STATIC and strategy.option == 1
     dynamic = strategy.code == DYNAMIC
     aw_state = np.zeros(4)  # the dynamic AWC's x_aw: (W, omega1, omega2, omega3) mismatch
@@ -367,6 +369,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         if settings.saturation:
             if rate_aware:
                 reachable_squared_speeds(motor_speeds, vehicle, h, lower, upper)
+                if not gains.awc_box_fixed:
+                    box_lower, box_upper = box_limits(lower, upper, vehicle)
             squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
             if strategy.code == CLIP:  # the common case, without the dispatcher's call
                 for i in range(4):
@@ -375,7 +379,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             else:
                 residual, change, wanted, region = allocate(
                     strategy, tuple4(nominal), vehicle, awc_gains_t, awc_loop_t, tuple4(lower), tuple4(upper),
-                    tuple4(aw_state), gains.dynamic_rates, cf * ct, awc_work, region)
+                    tuple4(aw_state), gains.dynamic_rates, cf * ct, awc_work, region, box_lower, box_upper, reading,
+                    tuple4(awc))
                 for i in range(4):
                     awc[i] = change[i]
                     squared_cmd[i] = wanted[i]
@@ -450,9 +455,14 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         for i in range(3):
             position_before[i] = state[i]
         if dynamic:
-            for i in range(4):
-                lost_squared[i] = squared_cmd[i] - squared[i]
-            wrench_from_squared_speeds(lost_squared, vehicle, lost_wrench)
+            if gains.awc_deadzone == BOX_DEADZONE:  # the compensator's model of what saturation took
+                lost_box = box_deadzone(tuple4(commanded), box_lower, box_upper)
+                for i in range(4):
+                    lost_wrench[i] = lost_box[i]
+            else:
+                for i in range(4):
+                    lost_squared[i] = squared_cmd[i] - squared[i]
+                wrench_from_squared_speeds(lost_squared, vehicle, lost_wrench)
             dynamic_awc.update(aw_state, lost_wrench, gains.dynamic_rates, vehicle, cf * ct, h)
         for sub in range(settings.substeps):
             if sub > 0 and motors and settings.saturation:
@@ -633,6 +643,8 @@ def pack(scenario: Scenario, log_every: int | None = None):
     gains = ControlParams(
         np.array(k.k_omega), np.array(k.k_a), k.k_w, k.k_A, np.array(k.k_gamma), k.k_u, k.k_v,
         differentiator_gain(k.derivative_time_constant_s, h), np.array(k.dynamic_awc_rates),
+        DEADZONES[scenario.awc_deadzone], LOOPS[scenario.awc_loop], *scenario.awc_box(),
+        scenario.awc_box_limits is not None,
     )
     initial = np.zeros(STATE_SIZE)
     initial[0:3] = scenario.start_m

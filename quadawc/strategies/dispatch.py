@@ -57,14 +57,15 @@ def family(code: int, option: int) -> PaperFamily | FlightStackFamily:
 
 @inline_jit
 def allocate_paper(code, option, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
-                   guess):
+                   guess, box_lower, box_upper, reading, previous):
     """:func:`allocate` for :class:`PaperFamily`.
 
     Inlined into the kernel, on tuples: arrays bound here would cost reference counting
     at every step (atomic updates that cost more than clipping itself).
     """
     if code == PAPER_STATIC:
-        return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, guess)
+        return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, box_lower, box_upper, reading,
+                                     previous, guess)
     if code == DYNAMIC:
         change, squared = dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt)
         return 0.0, change, squared, guess
@@ -101,7 +102,7 @@ def allocate_flight_stack(code, option, nominal, vehicle, work):
 
 
 def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-             guess):
+             guess, box_lower, box_upper, reading, previous):
     """Apply the strategy of ``strategy`` (a :func:`family` marker) to the nominal wrench.
 
     Every vector is a tuple (no arrays cross into the strategies, which are inlined into
@@ -130,6 +131,12 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
         Float scratch space, :data:`WORK_SIZE`.
     guess : 4-tuple of int
         The static AWC's region of the last step (zeros: none).
+    box_lower, box_upper : 4-tuples of float
+        The channel limits of the static AWC's box deadzone (N, N m).
+    reading : 2-tuple of int
+        The static AWC's deadzone model and loop treatment (:func:`quadawc.awc.static_awc`).
+    previous : 4-tuple of float
+        The last step's AWC term (the delayed loop's memory).
 
     Returns
     -------
@@ -145,24 +152,24 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
     if isinstance(strategy, FlightStackFamily):
         return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
     return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower, upper,
-                          memory, dynamic_rates, tilt, guess)
+                          memory, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
 
 
 @overload(allocate, jit_options={"error_model": "numpy"}, inline="always")
 def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
-                       work, guess):
+                       work, guess, box_lower, box_upper, reading, previous):
     """Compiled :func:`allocate`: the family's type picks the function, so only it is compiled."""
     if not isinstance(strategy, types.BaseNamedTuple):
         return None
     if strategy.instance_class is FlightStackFamily:
         def stack(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-                  guess):
+                  guess, box_lower, box_upper, reading, previous):
             return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
         return stack
     if strategy.instance_class is PaperFamily:
         def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
-                  guess):
+                  guess, box_lower, box_upper, reading, previous):
             return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower,
-                                  upper, memory, dynamic_rates, tilt, guess)
+                                  upper, memory, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
         return paper
     return None
