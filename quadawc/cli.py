@@ -13,6 +13,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 
 __all__ = ["main"]
@@ -27,30 +29,50 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     start = time.perf_counter()
-    _progress(f"flying the paper's three cases (up to {args.max_duration:g} s each)...")
+    _progress(f"flying the paper's three cases, Case 3 under both readings of the AWC's deadzone "
+              f"(up to {args.max_duration:g} s each)...")
     results = run_cases(max_duration_s=args.max_duration, progress=_progress)
     table = write_paper_outputs(results, out, time_series_format=args.format)
     print("Table 1 (paper gains):")
     print(format_table1(table))
+    designed_gains = None
     if args.design:
-        from .design import designed_gains
-
-        gains, description = designed_gains(objective=args.objective, solver=args.solver or "CLARABEL")
+        designed_gains, description = _designed(args)
         _progress(f"designed gains: {description}")
-        designed = run_cases(max_duration_s=args.max_duration, gains=gains, progress=_progress)
+        designed = run_cases(max_duration_s=args.max_duration, gains=designed_gains, progress=_progress)
         designed_table = write_paper_outputs(designed, out, time_series_format=args.format, suffix="_designed")
         print("\nTable 1 (designed gains: " + description + "):")
         print(format_table1(designed_table))
     if args.layouts:
         _progress("layout sensitivity...")
-        rows = layout_sensitivity(max_duration_s=args.max_duration, progress=_progress)
-        (out / "layouts.json").write_text(json.dumps(rows, indent=2) + "\n")
-        text = format_layouts(rows)
-        (out / "layouts.md").write_text("# Table 1 over obstacle layouts\n\n" + text + "\n")
-        print("\nPath length over obstacle layouts:")
-        print(text)
+        for suffix, gains in (("", None), ("_designed", designed_gains)):
+            if suffix and gains is None:
+                continue
+            rows = layout_sensitivity(max_duration_s=args.max_duration, gains=gains, progress=_progress)
+            (out / f"layouts{suffix}.json").write_text(json.dumps(rows, indent=2) + "\n")
+            text = format_layouts(rows)
+            kind = "paper gains" if not suffix else "designed gains"
+            (out / f"layouts{suffix}.md").write_text(f"# Table 1 over obstacle layouts ({kind})\n\n" + text + "\n")
+            print(f"\nPath length over obstacle layouts ({kind}):")
+            print(text)
     print(f"\nwrote {out}/ (table1.json, table1.md, Figures 6-14, time series) in {time.perf_counter() - start:.1f} s")
     return 0
+
+
+def _designed(args: argparse.Namespace):
+    """The gains of ``--design``: by case (saturation design, one per reading) or one set (the LMI objectives)."""
+    solver = args.solver or "CLARABEL"
+    if args.objective == "saturation":
+        from .design import saturation_designed_gains
+
+        gains, parts = {}, []
+        for case, reading in (("3-box", "box"), ("3-propeller", "propeller")):
+            gains[case], description, _ = saturation_designed_gains(deadzone=reading, solver=solver)
+            parts.append(description)
+        return gains, "; ".join(parts)
+    from .design import designed_gains
+
+    return designed_gains(objective=args.objective, solver=solver)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -107,6 +129,32 @@ def _cmd_design(args: argparse.Namespace) -> int:
         from .config import load_vehicle
 
         vehicle = load_vehicle(args.vehicle)
+    if args.awc_gains:
+        from .awc_design import format_awc_design
+        from .design import saturation_designed_gains
+
+        readings = ("box", "propeller") if args.deadzone == "both" else (args.deadzone,)
+        report = {}
+        for reading in readings:
+            _progress(f"analysing the {reading} reading's saturation map...")
+            gains, description, (chosen, attitude, velocity, loop) = saturation_designed_gains(
+                vehicle, reading, solver=args.solver or "CLARABEL")
+            report[reading] = {"k_A": chosen.k_A, "k_a": chosen.k_a, "torque_survival": chosen.torque_survival,
+                               "worst_thrust_given_away_mg": chosen.worst_thrust_given_away,
+                               "thrust_margin_mg": chosen.thrust_margin,
+                               "paper_torque_survival": chosen.paper_torque_survival,
+                               "clip_torque_survival": chosen.clip_torque_survival, "commands": chosen.commands,
+                               "lmi20_max_eigenvalue": attitude.max_eigenvalue,
+                               "lmi36_max_eigenvalue": velocity.max_eigenvalue,
+                               "loop_min_minor": loop.min_minor}
+            if not args.json:
+                print(format_awc_design(chosen))
+                print(f"  certificates: LMI (20) eigenvalues {np.round(attitude.eigenvalues, 6).tolist()}, "
+                      f"LMI (36) {np.round(velocity.eigenvalues, 6).tolist()} (<= 0: non-strict); "
+                      f"loop well-posed, min det(I + G Delta) = {loop.min_minor:.4g}")
+        if args.json:
+            print(json.dumps(report, indent=2))
+        return 0
     return main_design(vehicle, args.solver, args.json)
 
 
@@ -124,9 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="longest flight per case in seconds; cases stop on arrival (default 60)")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="time-series file format")
     p.add_argument("--layouts", action="store_true", help="also run Table 1 over other plausible obstacle layouts")
-    p.add_argument("--design", action="store_true", help="also fly the LMI-designed gains and show their Table 1")
-    p.add_argument("--objective", choices=("paper", "max_margin"), default="paper",
-                   help="design objective for --design (default: paper; see quadawc design)")
+    p.add_argument("--design", action="store_true",
+                   help="also fly designed gains and show their Table 1 (and layouts with --layouts)")
+    p.add_argument("--objective", choices=("saturation", "paper", "max_margin"), default="saturation",
+                   help="design for --design: saturation (default: AWC gains from the coupled saturation, one set "
+                        "per reading; see quadawc design --awc-gains), or an LMI objective of quadawc design")
     p.add_argument("--solver", default=None, help="conic solver for --design (default CLARABEL)")
     p.set_defaults(func=_cmd_paper)
 
@@ -153,6 +203,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", help="TOML file with a [vehicle] table (default: the paper's vehicle)")
     p.add_argument("--solver", default=None, help="conic solver: CLARABEL (default), SCS, or another installed one")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--awc-gains", action="store_true",
+                   help="choose K_A, K_a from the coupled saturation (docs/design.md) and certify them by the LMIs")
+    p.add_argument("--deadzone", choices=("box", "propeller", "both"), default="both",
+                   help="the AWC deadzone reading --awc-gains designs for (default: both)")
     p.set_defaults(func=_cmd_design)
     return parser
 

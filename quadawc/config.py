@@ -6,7 +6,8 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``awc_box_limits`` (4 numbers), ``start_m``,
 ``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
-the LMI-designed gains), ``[[obstacles]]`` (each with ``type = "sphere" | "box" |
+AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
+by the LMIs: :func:`quadawc.design.saturation_designed_gains`), ``[[obstacles]]`` (each with ``type = "sphere" | "box" |
 "cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
 keys are the fields of the matching dataclass; ``examples/paper.toml`` shows them all.
 
@@ -154,12 +155,16 @@ def _scenario(data: dict, prefix: str) -> Scenario:
             parts[key] = _build(cls, data[key], key)
     vehicle = parts.get("vehicle", Vehicle())
     if data.get("gains") == "design":
-        # K_omega, K_a, K_W, K_A from the LMIs of Theorems 3.1 and 3.2 for this vehicle.
-        from .design import DesignError, designed_gains
+        # K_A, K_a chosen from the coupled saturation for this vehicle and the scenario's AWC
+        # deadzone, certified by the LMIs of Theorems 3.1 and 3.2.
+        from .design import DesignError, saturation_designed_gains
 
+        deadzone = data.get("awc_deadzone", "box")
+        if deadzone not in ("box", "propeller"):
+            raise ConfigError(f"awc_deadzone: expected one of box, propeller, got {deadzone!r}")
         try:
-            parts["gains"], _ = designed_gains(vehicle)
-        except DesignError as error:
+            parts["gains"], _, _ = saturation_designed_gains(vehicle, deadzone)
+        except (DesignError, ValueError) as error:
             raise ConfigError(f"gains = \"design\": {error}") from None
 
     def gust_magnitude(kind: str, table: dict, here: str) -> dict:

@@ -79,6 +79,7 @@ __all__ = [
     "design_to_json_dict",
     "format_design",
     "main_design",
+    "saturation_designed_gains",
 ]
 
 # Gains reported in Section 4 of the paper (solved there with YALMIP and MOSEK).
@@ -1549,6 +1550,51 @@ def designed_gains(
         f"K_a = {a.k_a.round(4).tolist()}, K_W = {v.k_w:.4g}, K_A = {v.k_A:.4g} ({kind} certificates)"
     )
     return gains, description
+
+
+def saturation_designed_gains(
+    vehicle: Vehicle | None = None,
+    deadzone: str = "box",
+    *,
+    solver: str = DEFAULT_SOLVER,
+    base: "Gains | None" = None,
+) -> tuple["Gains", str, Any]:
+    """Gains with K_A, K_a chosen from the coupled saturation (:mod:`quadawc.awc_design`), certified.
+
+    K_omega and K_W keep ``base``'s values (default the paper's); LMIs (20) and (36) are
+    solved at the chosen K_a, K_A for their multipliers and certified by NumPy eigenvalues
+    (:func:`design_attitude`, :func:`design_velocity`), and the loop's well-posedness is
+    checked (:func:`loop_well_posed`).
+
+    Returns
+    -------
+    gains : Gains
+    description : str
+        One line: the gains, their torque survival and the certificates.
+    result : (AwcGainDesign, AttitudeDesign, VelocityDesign, LoopWellPosedness)
+    """
+    import dataclasses
+
+    from .awc_design import design_awc_gains
+    from .scenario import Gains
+
+    vehicle = Vehicle() if vehicle is None else vehicle
+    base = Gains() if base is None else base
+    chosen = design_awc_gains(vehicle, deadzone)
+    attitude = design_attitude(vehicle, k_omega=np.array(base.k_omega), k_a=chosen.k_a, solver=solver)
+    velocity = design_velocity(vehicle, k_w=base.k_w, k_A=chosen.k_A, solver=solver)
+    ok, loop = loop_well_posed(vehicle, chosen.k_A, chosen.k_a)
+    if not (attitude.nonstrict_feasible and velocity.nonstrict_feasible and ok):
+        raise InfeasibleDesignError(f"the saturation-designed gains K_A = {chosen.k_A:g}, K_a = {chosen.k_a:g} are "
+                                    "not certified by LMIs (20), (36) and the loop's well-posedness")
+    gains = dataclasses.replace(base, k_A=chosen.k_A, k_a=(chosen.k_a,) * 3)
+    description = (
+        f"saturation design, {deadzone} deadzone: K_A = {chosen.k_A:.4g}, K_a = {chosen.k_a:.4g} I "
+        f"(torque survival {chosen.torque_survival:.3f} against {chosen.paper_torque_survival:.3f} for the paper's "
+        f"gains); LMI (20) max eigenvalue {attitude.max_eigenvalue:.2e}, (36) {velocity.max_eigenvalue:.2e} "
+        f"(non-strict), loop min det(I + G Delta) = {loop.min_minor:.3g}"
+    )
+    return gains, description, (chosen, attitude, velocity, loop)
 
 
 # ----------------------------------------------------------------------- dynamic AWC

@@ -28,8 +28,9 @@ __all__ = [
     "plot_euler_angles",
 ]
 
-#: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red.
-CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728"}
+#: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red (box
+#: reading of the AWC's deadzone) or purple (propeller reading).
+CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728", "3-propeller": "#9467bd"}
 _PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
 
 plt.rcParams.update(
@@ -59,7 +60,20 @@ def _plottable(result):
 
 def _color(result, index: int) -> str:
     case = result.scenario.case
+    if case == 3 and result.scenario.awc_deadzone == "propeller":
+        return CASE_COLORS["3-propeller"]
     return CASE_COLORS.get(case, f"C{index}") if case is not None else f"C{index}"
+
+
+def _panels(results, labels) -> tuple[list, list[str]]:
+    """``results`` as a list (one Result, or several) and a label for each ('' for one)."""
+    if isinstance(results, (list, tuple)):
+        results = list(results)
+        labels = list(labels) if labels is not None else [r.scenario.name for r in results]
+        if len(labels) != len(results):
+            raise ValueError(f"labels: expected {len(results)}, got {len(labels)}")
+        return results, labels
+    return [results], [labels[0] if labels else ""]
 
 
 def _shade_wind(ax, result) -> None:
@@ -127,31 +141,40 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     return _save(fig, path)
 
 
-def plot_propeller_speeds(result, path: str | Path, title: str = "") -> Path:
+def plot_propeller_speeds(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
     """Propeller speeds with the limit w_max (the paper's Figures 7-9).
 
     Solid lines are the speeds the propellers deliver; where they saturate, the commanded
-    speeds (before saturation) are drawn thin and dashed.
+    speeds (before saturation) are drawn thin and dashed. ``result`` may be a list of
+    results: one panel each, titled by ``labels``, on a shared time axis.
     """
-    result = _plottable(result)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    t = result.time
-    w_max = result.scenario.vehicle.max_propeller_speed_rad_s
-    _shade_wind(ax, result)
-    saturates = result.scenario.saturation
-    for i in range(4):
-        color = _PROPELLER_COLORS[i]
-        if saturates:
-            ax.plot(t, result.column(f"w{i + 1}_cmd"), color=color, lw=0.7, ls="--", alpha=0.6)
-        ax.plot(t, result.column(f"w{i + 1}"), color=color, lw=1.2, label=f"$\\omega_{i + 1}$")
-    ax.axhline(w_max, color="k", ls="--", lw=1, label=f"$\\bar\\omega$ = {w_max:g} rad/s")
-    commanded = result.columns_of("w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd")
-    top = min(float(np.max(commanded[np.isfinite(commanded)], initial=w_max)), 2.0 * w_max)
-    ax.set_ylim(0, max(top, w_max) * 1.08)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("propeller speed (rad/s)")
-    ax.set_title(title or "Propeller speeds" + (" (dashed: commanded)" if saturates else ""))
-    ax.legend(ncol=5, loc="lower right", fontsize=8)
+    results, names = _panels(result, labels)
+    fig, axes = plt.subplots(len(results), 1, figsize=(8, 1.0 + 3.0 * len(results)), sharex=True, squeeze=False)
+    for ax, result, name in zip(axes[:, 0], results, names):
+        result = _plottable(result)
+        t = result.time
+        w_max = result.scenario.vehicle.max_propeller_speed_rad_s
+        _shade_wind(ax, result)
+        saturates = result.scenario.saturation
+        for i in range(4):
+            color = _PROPELLER_COLORS[i]
+            if saturates:
+                ax.plot(t, result.column(f"w{i + 1}_cmd"), color=color, lw=0.7, ls="--", alpha=0.6)
+            ax.plot(t, result.column(f"w{i + 1}"), color=color, lw=1.2, label=f"$\\omega_{i + 1}$")
+        ax.axhline(w_max, color="k", ls="--", lw=1, label=f"$\\bar\\omega$ = {w_max:g} rad/s")
+        commanded = result.columns_of("w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd")
+        top = min(float(np.max(commanded[np.isfinite(commanded)], initial=w_max)), 2.0 * w_max)
+        ax.set_ylim(0, max(top, w_max) * 1.08)
+        ax.set_ylabel("propeller speed (rad/s)")
+        ax.legend(ncol=5, loc="lower right", fontsize=8)
+        if len(results) > 1:
+            ax.set_title(f"{name}: {result.termination.label} at {result.duration_s:.2f} s", fontsize=10)
+    axes[-1, 0].set_xlabel("time (s)")
+    heading = title or "Propeller speeds" + (" (dashed: commanded)" if results[0].scenario.saturation else "")
+    if len(results) > 1:
+        fig.suptitle(heading)
+    else:
+        axes[0, 0].set_title(heading)
     return _save(fig, path)
 
 
@@ -170,31 +193,38 @@ def plot_distance(results: Sequence, labels: Sequence[str], path: str | Path, ti
     return _save(fig, path)
 
 
-def _tracking(result, names, desired, ylabels, path, title) -> Path:
-    result = _plottable(result)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
-    t = result.time
-    for ax, name, want, ylabel in zip(axes, names, desired, ylabels):
-        _shade_wind(ax, result)
-        ax.plot(t, result.column(name), color=_color(result, 0), lw=1.6, label="actual")
-        ax.plot(t, result.column(want), color="k", lw=1.0, ls="--", label="desired")
-        ax.set_ylabel(ylabel)
-    axes[0].legend(ncol=2, loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time (s)")
+def _tracking(result, names, desired, ylabels, path, title, labels=None) -> Path:
+    results, headings = _panels(result, labels)
+    fig, axes = plt.subplots(3, len(results), figsize=(8 if len(results) == 1 else 5.5 * len(results), 6.5),
+                             sharex="col", squeeze=False)
+    for column, (result, heading) in enumerate(zip(results, headings)):
+        result = _plottable(result)
+        t = result.time
+        for ax, name, want, ylabel in zip(axes[:, column], names, desired, ylabels):
+            _shade_wind(ax, result)
+            ax.plot(t, result.column(name), color=_color(result, column), lw=1.6, label="actual")
+            ax.plot(t, result.column(want), color="k", lw=1.0, ls="--", label="desired")
+            if column == 0:
+                ax.set_ylabel(ylabel)
+        if len(results) > 1:
+            axes[0, column].set_title(f"{heading}: {result.termination.label} at {result.duration_s:.2f} s",
+                                      fontsize=10)
+        axes[-1, column].set_xlabel("time (s)")
+    axes[0, 0].legend(ncol=2, loc="upper right", fontsize=8)
     fig.suptitle(title)
     return _save(fig, path)
 
 
-def plot_velocities(result, path: str | Path, title: str = "") -> Path:
-    """Velocities U, V, W against the desired X_d (the paper's Figures 11 and 13)."""
+def plot_velocities(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
+    """Velocities U, V, W against the desired X_d (the paper's Figures 11 and 13); a list: side by side."""
     return _tracking(result, ("U", "V", "W"), ("U_d", "V_d", "W_d"), ("U (m/s)", "V (m/s)", "W (m/s, down)"),
-                     path, title or "Translational velocities")
+                     path, title or "Translational velocities", labels)
 
 
-def plot_euler_angles(result, path: str | Path, title: str = "") -> Path:
-    """Euler angles against the desired Gamma_d (the paper's Figures 12 and 14)."""
+def plot_euler_angles(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
+    """Euler angles against the desired Gamma_d (the paper's Figures 12 and 14); a list: side by side."""
     return _tracking(result, ("phi", "theta", "psi"), ("phi_d", "theta_d", "psi_d"),
-                     ("$\\phi$ (rad)", "$\\theta$ (rad)", "$\\psi$ (rad)"), path, title or "Euler angles")
+                     ("$\\phi$ (rad)", "$\\theta$ (rad)", "$\\psi$ (rad)"), path, title or "Euler angles", labels)
 
 
 def _save(fig, path: str | Path) -> Path:

@@ -30,19 +30,53 @@ def paper_out(tmp_path_factory):
 
 def test_paper_writes_table1_and_figures(paper_out):
     table = json.loads((paper_out / "table1.json").read_text())
-    assert set(table["cases"]) == {"1", "2", "3"}
+    assert set(table["cases"]) == {"1", "2", "3", "3-box", "3-propeller"}
     for case, row in table["cases"].items():
-        assert row["paper_path_length_m"] == PAPER_PATH_LENGTHS_M[int(case)]
+        assert row["paper_path_length_m"] == PAPER_PATH_LENGTHS_M[int(case[0])]
         for key in ("path_length_m", "max_propeller_speed_rad_s", "final_distance_m", "termination"):
             assert key in row
-    assert "| 1 (no saturation) |" in (paper_out / "table1.md").read_text()
+    assert table["cases"]["3"] == table["cases"]["3-box"] and table["default_reading"] == "box"
+    assert (table["cases"]["3-box"]["reading"], table["cases"]["3-propeller"]["reading"]) == ("box", "propeller")
+    text = (paper_out / "table1.md").read_text()
+    for row in ("| 1 (no saturation) |", "| 2 (saturation, no AWC) |", "| 3, box (saturation with AWC) |",
+                "| 3, propeller (saturation with AWC) |"):
+        assert row in text
     figures = sorted(p.name for p in paper_out.glob("fig*.png"))
     assert [f[:5] for f in figures] == [f"fig{n:02d}" for n in range(6, 15)]
-    for case in (1, 2, 3):
+    for case in ("1", "2", "3-box", "3-propeller"):
         frame = pd.read_parquet(paper_out / f"case{case}.parquet")
-        assert frame["time"].iloc[-1] == pytest.approx(table["cases"][str(case)]["duration_s"])
+        assert frame["time"].iloc[-1] == pytest.approx(table["cases"][case]["duration_s"])
     layouts = json.loads((paper_out / "layouts.json").read_text())
     assert {r["layout"] for r in layouts} >= {"default", "wall", "single-pillar"}
+    assert {r["case"] for r in layouts} == {"1", "2", "3-box", "3-propeller"}
+
+
+def test_table1_holds_the_outside_experiments_numbers(paper_out):
+    """Table 1 against ../shared/paper/READINGS.md, an experiment run outside quadawc's code.
+
+    Box deadzone, exact loop: 9.165 < 11.449 < 15.321 m on the default layout; the propeller
+    deadzone (Remark 4.2) collides at 0.78 s.
+    """
+    table = json.loads((paper_out / "table1.json").read_text())
+    cases = table["cases"]
+    assert cases["1"]["path_length_m"] == pytest.approx(9.165, abs=1e-3)
+    assert cases["2"]["path_length_m"] == pytest.approx(15.321, abs=1e-3)
+    assert cases["3"]["path_length_m"] == pytest.approx(11.449, abs=1e-3)
+    assert cases["3"]["termination"] == "reached"
+    assert table["ordering_case1_lt_case3_lt_case2"] and table["readings"]["box"]["ordering_case1_lt_case3_lt_case2"]
+    assert table["readings"]["box"]["ratio_case2_to_case3"] == pytest.approx(15.321 / 11.449, rel=1e-3)
+    assert cases["3-propeller"]["termination"] == "collided"
+    assert cases["3-propeller"]["duration_s"] == pytest.approx(0.78, abs=0.005)
+    assert not table["readings"]["propeller"]["ordering_case1_lt_case3_lt_case2"]
+    assert table["readings"]["propeller"]["ratio_case2_to_case3"] is None
+    layouts = {(r["layout"], r["case"]): r for r in json.loads((paper_out / "layouts.json").read_text())}
+    # READINGS.md, box reading on the other layouts (case 1 < case 3 < case 2, m).
+    for layout, lengths in {"single-pillar": (8.683, 10.959, 12.730), "wall": (8.565, 8.809, 8.913),
+                            "staggered": (9.187, 9.513, 9.679)}.items():
+        got = [layouts[(layout, c)]["path_length_m"] for c in ("1", "3-box", "2")]
+        assert got == pytest.approx(lengths, abs=1e-3)
+        assert layouts[(layout, "3-box")]["ordering_holds"]
+    assert layouts[("sphere-and-pillar", "3-box")]["path_length_m"] == pytest.approx(10.126, abs=1e-3)
 
 
 def test_run_example_gives_the_papers_case_3(paper_out, tmp_path):
@@ -50,10 +84,10 @@ def test_run_example_gives_the_papers_case_3(paper_out, tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     table = json.loads((paper_out / "table1.json").read_text())
     case3 = table["cases"]["3"]
-    # The example flies 15 s; the paper command up to 60 s but stops on arrival or a crash.
-    if case3["duration_s"] <= 15.0:
-        assert summary["path_length_m"] == case3["path_length_m"]
-        assert summary["termination"] == case3["termination"]
+    # The example flies up to 15 s, the paper command up to 60 s; both stop on arrival, at 8.41 s.
+    assert case3["duration_s"] < 15.0
+    assert summary["path_length_m"] == case3["path_length_m"]
+    assert summary["termination"] == case3["termination"] == "reached"
     assert (tmp_path / "timeseries.csv").exists()
     for name in ("trajectory", "propeller_speeds", "distance", "velocities", "euler_angles"):
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000
@@ -96,8 +130,34 @@ def test_paper_with_designed_gains(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Table 1 (designed gains: objective max_margin" in out
     designed = json.loads((tmp_path / "table1_designed.json").read_text())
-    assert set(designed["cases"]) == {"1", "2", "3"}
+    assert set(designed["cases"]) == {"1", "2", "3", "3-box", "3-propeller"}
     assert (tmp_path / "fig06_trajectories_designed.png").exists()
+
+
+def test_paper_with_saturation_designed_gains(tmp_path, capsys):
+    """The issue's bar: designed gains arrive under both readings, no longer than Case 2, on every layout."""
+    assert main(["paper", "--out", str(tmp_path), "--design", "--layouts"]) == 0
+    assert "saturation design, box deadzone" in capsys.readouterr().out
+    rows = json.loads((tmp_path / "layouts_designed.json").read_text())
+    by = {(r["layout"], r["case"]): r for r in rows}
+    assert len({r["layout"] for r in rows}) == 5
+    for layout in {r["layout"] for r in rows}:
+        for case in ("3-box", "3-propeller"):
+            assert by[(layout, case)]["termination"] == "reached", (layout, case)
+            assert by[(layout, case)]["path_length_m"] < by[(layout, "2")]["path_length_m"], (layout, case)
+    table = json.loads((tmp_path / "table1_designed.json").read_text())
+    assert table["readings"]["box"]["ordering_case1_lt_case3_lt_case2"]
+    assert table["readings"]["propeller"]["ordering_case1_lt_case3_lt_case2"]
+
+
+def test_design_awc_gains_prints_both_readings(capsys):
+    assert main(["design", "--awc-gains", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report) == {"box", "propeller"}
+    for reading in report.values():
+        assert reading["lmi20_max_eigenvalue"] <= 1e-12 and reading["lmi36_max_eigenvalue"] <= 1e-12
+        assert reading["worst_thrust_given_away_mg"] <= reading["thrust_margin_mg"]
+        assert reading["torque_survival"] > reading["paper_torque_survival"]
 
 
 def test_design_json_and_errors(capsys, tmp_path):
@@ -140,7 +200,7 @@ def test_paper_outputs_are_the_same_drawn_in_one_process_or_two(tmp_path):
         out = tmp_path / f"w{workers}"
         write_paper_outputs(results, out, workers=workers)
         names[workers] = sorted(p.name for p in out.iterdir())
-        for case in (1, 2, 3):
+        for case in ("1", "2", "3-box", "3-propeller"):
             pd.testing.assert_frame_equal(pd.read_parquet(out / f"case{case}.parquet"), results[case].to_dataframe())
     assert names[1] == names[2]
     assert len([n for n in names[2] if n.startswith("fig")]) == 9

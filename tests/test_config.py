@@ -76,8 +76,14 @@ def test_designed_gains_from_a_file(tmp_path):
     designed = text[:start] + text[end:]
     designed = designed.replace('case = 3 ', 'gains = "design"\ncase = 3 ')
     scenario = load_scenario(write(tmp_path, designed))
-    # The design objective "paper" keeps the paper's gains; they are certified by the LMIs.
-    assert scenario.gains == paper(3).gains
+    # K_A, K_a from the saturation analysis for the file's box deadzone; the rest stays the paper's.
+    from quadawc.awc_design import design_awc_gains
+
+    chosen = design_awc_gains(deadzone="box")
+    assert (scenario.gains.k_A, scenario.gains.k_a) == (chosen.k_A, (chosen.k_a,) * 3)
+    assert scenario.gains.k_omega == paper(3).gains.k_omega and scenario.gains.k_w == paper(3).gains.k_w
+    propeller = load_scenario(write(tmp_path, designed.replace('awc_deadzone = "box"', 'awc_deadzone = "propeller"')))
+    assert propeller.gains.k_A == design_awc_gains(deadzone="propeller").k_A != chosen.k_A
     with pytest.raises(ConfigError, match="gains: expected a table"):
         load_scenario(write(tmp_path, 'gains = "designed"\n'))
 
