@@ -100,23 +100,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import format_comparison, write_comparison
+    from .compare import format_comparison, format_layout_gusts, write_comparison
     from .config import load_scenario
-    from .scenarios import paper
+    from .scenarios import PAPER_LAYOUTS, paper
 
-    scenario = load_scenario(args.scenario) if args.scenario else paper(3, duration_s=60.0)
-    if args.duration is not None:
-        scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation,
-                                                                              duration_s=args.duration))
-    strategies = args.strategies.split(",") if args.strategies else None
     if args.gust_step <= 0 or args.gust_max < 0:
         raise ValueError("--gust-step must be positive and --gust-max non-negative")
+    if args.scenario and args.layout:
+        raise ValueError("--layout applies to the paper's scenario; give --scenario or --layout, not both")
+    layouts = [None]
+    if args.layout:
+        layouts = list(PAPER_LAYOUTS) if args.layout == "all" else [args.layout]
+        for layout in layouts:
+            if layout not in PAPER_LAYOUTS:
+                raise ValueError(f"--layout: expected all or one of {', '.join(PAPER_LAYOUTS)}, got {layout!r}")
+    strategies = args.strategies.split(",") if args.strategies else None
     out = Path(args.out)
-    table = write_comparison(scenario, out, strategies=strategies, gust_max_n=args.gust_max,
-                             gust_step_n=args.gust_step, progress=_progress)
-    print(format_comparison(table))
+    tables = {}
+    for layout in layouts:
+        if args.scenario:
+            scenario = load_scenario(args.scenario)
+        else:
+            scenario = paper(3, layout=layout or "default", duration_s=60.0)
+        if args.duration is not None:
+            scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation,
+                                                                                  duration_s=args.duration))
+        where = out if len(layouts) == 1 else out / layout
+        tables[layout or "default"] = table = write_comparison(
+            scenario, where, strategies=strategies, gust_max_n=args.gust_max, gust_step_n=args.gust_step,
+            progress=_progress)
+        print(format_comparison(table))
+    if len(layouts) > 1:
+        text = format_layout_gusts(tables)
+        (out / "largest_gust_by_layout.md").write_text("# Largest gust survived, by layout\n\n" + text + "\n")
+        (out / "largest_gust_by_layout.json").write_text(json.dumps(
+            {layout: {n: row["largest_gust_survived_n"] for n, row in t["strategies"].items()}
+             for layout, t in tables.items()}, indent=2) + "\n")
+        print("\nLargest gust survived (N), by layout:")
+        print(text)
     print(f"\nwrote {out}/ (compare.json, compare.md, gust_sweep.json, trajectories.png, gust_sweep.png, "
-          "largest_gust.png)")
+          "largest_gust.png" + (", per layout, and largest_gust_by_layout.md" if len(layouts) > 1 else "") + ")")
     return 0
 
 
@@ -189,7 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="every saturation-handling strategy on a scenario, and a gust sweep")
     p.add_argument("--scenario", help="scenario TOML file (default: the paper's, flown up to 60 s)")
     p.add_argument("--out", default="compare-out", help="output folder (default: compare-out)")
-    p.add_argument("--strategies", help="comma-separated names (default: all; see the docs)")
+    p.add_argument("--strategies", help="comma-separated names, each a strategy with optional :box, :propeller, "
+                   ":exact, :delayed, :open, :designed for the AWC (default: every strategy and the AWC's readings)")
+    p.add_argument("--layout", help="the paper's scenario on this obstacle layout, or 'all' for every layout")
     p.add_argument("--duration", type=float, help="longest flight in seconds (default: the scenario's)")
     p.add_argument("--gust-max", type=float, default=20.0, metavar="N", help="largest gust of the sweep (N)")
     p.add_argument("--gust-step", type=float, default=1.0, metavar="N", help="step of the sweep (N)")

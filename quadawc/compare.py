@@ -10,6 +10,7 @@ has none, the paper's (along +j, from 1 s to 3 s).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -18,25 +19,59 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .runner import simulate_batch
-from .scenario import Scenario
+from .scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
 from .simulator import Result
 from .strategies import STRATEGIES
 from .wind import RectangularGust
 
-__all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust", "write_comparison"]
+__all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust", "write_comparison",
+           "format_layout_gusts", "READING_VARIANTS", "DEFAULT_ENTRIES"]
 
 
-def _with_strategy(scenario: Scenario, strategy: str) -> Scenario:
-    return dataclasses.replace(scenario, saturation=True, strategy=strategy)
+#: The static AWC's readings compared by default beside the strategies: ``NAME:OPTION:...``
+#: with options a deadzone ("box", "propeller"), a loop ("exact", "delayed", "open") or
+#: "designed" (K_A, K_a from :func:`quadawc.design.saturation_designed_gains` for that deadzone).
+READING_VARIANTS = ("paper-static:box", "paper-static:propeller", "paper-static:box:designed",
+                    "paper-static:propeller:designed")
+DEFAULT_ENTRIES = tuple(STRATEGIES) + READING_VARIANTS
+
+
+@functools.lru_cache(maxsize=None)
+def _designed_gains(vehicle, deadzone: str, base):
+    from .design import saturation_designed_gains
+
+    return saturation_designed_gains(vehicle, deadzone, base=base)[0]
+
+
+def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
+    """``scenario`` flown by ``entry``: a strategy name, optionally with ``:`` options (see READING_VARIANTS)."""
+    name, *options = entry.split(":")
+    if name not in STRATEGIES:
+        raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)} (with :box, :propeller, :exact, "
+                         f":delayed, :open or :designed for the AWC's reading), got {entry!r}")
+    changes = {"saturation": True, "strategy": name}
+    designed = False
+    for option in options:
+        if option in AWC_DEADZONES:
+            changes["awc_deadzone"] = option
+        elif option in AWC_LOOPS:
+            changes["awc_loop"] = option
+        elif option == "designed":
+            designed = True
+        else:
+            raise ValueError(f"strategy {entry!r}: unknown option {option!r}; expected one of "
+                             f"{', '.join((*AWC_DEADZONES, *AWC_LOOPS, 'designed'))}")
+    flown = dataclasses.replace(scenario, **changes)
+    if designed:
+        flown = dataclasses.replace(flown, gains=_designed_gains(flown.vehicle, flown.awc_deadzone, flown.gains))
+    return flown
 
 
 def compare_strategies(scenario: Scenario, strategies: Sequence[str] | None = None) -> dict[str, Result]:
-    """Fly ``scenario`` with each strategy (all of :data:`quadawc.strategies.STRATEGIES` by default)."""
-    names = list(strategies or STRATEGIES)
-    for name in names:
-        if name not in STRATEGIES:
-            raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)}, got {name!r}")
-    results = simulate_batch([_with_strategy(scenario, n) for n in names], log="full")
+    """Fly ``scenario`` with each entry (:data:`DEFAULT_ENTRIES` by default: every strategy and the AWC's readings)."""
+    names = list(strategies or DEFAULT_ENTRIES)
+    flown = [_with_strategy(scenario, n) for n in names]  # a bad entry fails before any flight
+    results = simulate_batch(flown, log="full")
     return dict(zip(names, results))
 
 
@@ -124,11 +159,14 @@ def write_comparison(scenario: Scenario, out: Path, *, strategies: Sequence[str]
     from .plots import plot_largest_gust, plot_strategy_trajectories, plot_gust_sweep
 
     out.mkdir(parents=True, exist_ok=True)
-    names = list(strategies or STRATEGIES)
+    names = list(strategies or DEFAULT_ENTRIES)
     say = progress or (lambda message: None)
     say(f"flying {len(names)} strategies on {scenario.name}...")
     results = compare_strategies(scenario, names)
     table = {"scenario": scenario.name, "strategies": {n: comparison_row(r) for n, r in results.items()}}
+    for n, r in results.items():
+        table["strategies"][n].update({"awc_deadzone": r.scenario.awc_deadzone, "awc_loop": r.scenario.awc_loop,
+                                       "k_A": r.scenario.gains.k_A, "k_a": list(r.scenario.gains.k_a)})
     magnitudes = np.round(np.arange(0.0, gust_max_n + 1e-9, gust_step_n), 6)
     say(f"gust sweep: {len(names)} strategies x {len(magnitudes)} magnitudes (0 to {gust_max_n:g} N)...")
     sweep = gust_sweep(scenario, names, magnitudes)
@@ -173,4 +211,18 @@ def format_comparison(table: dict) -> str:
             f"| {number(row.get('largest_gust_survived_n'), 2)} | {number(row.get('largest_gust_arrived_n'), 2)} "
             f"| {number(row.get('gust_arrival_fraction'), 2)} |"
         )
+    return "\n".join(lines)
+
+
+def format_layout_gusts(tables: dict[str, dict]) -> str:
+    """The largest gust survived by every entry on every layout, as Markdown (layouts as columns)."""
+    layouts = list(tables)
+    names = list(dict.fromkeys(n for t in tables.values() for n in t["strategies"]))
+    lines = ["| strategy | " + " | ".join(layouts) + " |", "|---|" + "---|" * len(layouts)]
+    for n in names:
+        cells = []
+        for layout in layouts:
+            value = tables[layout]["strategies"].get(n, {}).get("largest_gust_survived_n")
+            cells.append("-" if value is None else f"{value:.2f}")
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
