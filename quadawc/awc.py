@@ -336,7 +336,7 @@ def propeller_deadzone(v, vehicle, lower, upper):
                  q2 - saturate(q2, lower[2], upper[2]), q3 - saturate(q3, lower[3], upper[3]), vehicle)
 
 
-@jit
+@inline_jit
 def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, deadzone_model, loop, previous,
                guess):
     """The static AWC term u_A under a reading: deadzone model and loop treatment (see the module).

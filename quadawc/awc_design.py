@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .awc import box_limits
 from .vehicle import Vehicle
 
 __all__ = ["AwcGainDesign", "command_set", "propeller_loop_exact", "box_loop_exact", "delivered_wrench",
@@ -60,11 +61,10 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
 
 
 def _box(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) channel limits of the box reading for [0, w_max^2] (N, N m)."""
+    """(lower, upper) channel limits of the box reading for [0, w_max^2] (N, N m), :func:`quadawc.awc.box_limits`."""
     w2 = vehicle.max_propeller_speed_rad_s ** 2
-    k, l, b = vehicle.thrust_coefficient, vehicle.arm_length_m, vehicle.drag_coefficient
-    upper = np.array([4 * k * w2, 2 * k * l * w2, 2 * k * l * w2, 2 * b * w2])
-    return np.array([0.0, -upper[1], -upper[2], -upper[3]]), upper
+    lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (w2,) * 4, vehicle.params())
+    return np.array(lower), np.array(upper)
 
 
 def command_set(vehicle: Vehicle, *, thrusts: int = 12, directions: int = 40,

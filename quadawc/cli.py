@@ -85,7 +85,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     _progress(f"flying {scenario.name} (up to {scenario.simulation.duration_s:g} s)...")
     result = simulate(scenario)
-    summary = {"scenario": scenario.name, "case": scenario.case, **result.summary()}
+    summary = {"scenario": scenario.name, "case": scenario.case, "strategy": scenario.strategy if scenario.saturation
+               else None, "awc_deadzone": scenario.awc_deadzone, "awc_loop": scenario.awc_loop, **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     result.save(out / f"timeseries.{args.format}")
     label = [scenario.name]

@@ -10,7 +10,7 @@ splits that work between two processes:
   velocity, the wind tabulation, the log row), with the kernel's argument types
   (:func:`leaf_calls`);
 * meanwhile this process compiles the family's largest function, which the kernel
-  reaches late (:data:`FAMILIES`: the static AWC (its loop solver within), or the PX4 and
+  reaches late (:data:`FAMILIES`: the static AWC's loop solver, or the PX4 and
   Betaflight allocators), then the kernel itself, which loads the helper's functions
   from the cache instead of compiling them.
 
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ._jit import CACHE_DIR
-from .awc import static_awc
+from .awc import solve_static_awc_loop
 from .strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from .vehicle import Vehicle
 
@@ -39,8 +39,8 @@ __all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_ca
            "helper_environment", "FAMILIES"]
 
 #: The families by name, with the largest compiled function their kernel calls (not inlined):
-#: the static AWC (its loop solver within), and the flight-stack allocators.
-FAMILIES = {"paper": (PaperFamily, static_awc), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
+#: the static AWC's loop solver, and the flight-stack allocators.
+FAMILIES = {"paper": (PaperFamily, solve_static_awc_loop), "flight-stack": (FlightStackFamily, allocate_flight_stack)}
 
 _lock = threading.Lock()
 _seen: set[str] = set()
@@ -62,11 +62,9 @@ def allocate_arguments(name: str) -> tuple:
     if name == "flight-stack":
         # allocate_flight_stack(code, option, nominal, vehicle, work)
         return (0, 0, four, vehicle, np.zeros(WORK_SIZE))
-    # static_awc(nominal, gains, loop matrix, vehicle, lower, upper, box_lower, box_upper, deadzone model, loop,
-    #            previous, guess)
+    # solve_static_awc_loop(nominal, gains, loop matrix, vehicle, lower, upper, guess)
     guess = tuple(np.zeros(4, dtype=np.int64))
-    return (four, four, (four, four, four, four), vehicle, four, four, four, four, np.int64(0), np.int64(0), four,
-            guess)
+    return (four, four, (four, four, four, four), vehicle, four, four, guess)
 
 
 def helper_command() -> list[str]:

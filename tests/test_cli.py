@@ -88,6 +88,7 @@ def test_run_example_gives_the_papers_case_3(paper_out, tmp_path):
     assert case3["duration_s"] < 15.0
     assert summary["path_length_m"] == case3["path_length_m"]
     assert summary["termination"] == case3["termination"] == "reached"
+    assert (summary["strategy"], summary["awc_deadzone"], summary["awc_loop"]) == ("paper-static", "box", "exact")
     assert (tmp_path / "timeseries.csv").exists()
     for name in ("trajectory", "propeller_speeds", "distance", "velocities", "euler_angles"):
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000

@@ -9,7 +9,7 @@ from pathlib import Path
 import numba
 
 from quadawc import warmup
-from quadawc.awc import static_awc
+from quadawc.awc import solve_static_awc_loop
 from quadawc.strategies.dispatch import FlightStackFamily, PaperFamily, allocate_flight_stack
 
 CHILD = r"""
@@ -39,7 +39,7 @@ def test_the_kernel_loads_the_helpers_functions_from_the_cache(tmp_path):
 
 
 def test_argument_types_cover_both_families():
-    for name, function in (("paper", static_awc), ("flight-stack", allocate_flight_stack)):
+    for name, function in (("paper", solve_static_awc_loop), ("flight-stack", allocate_flight_stack)):
         args = warmup.allocate_arguments(name)
         assert len(args) == function.py_func.__code__.co_argcount
         assert all(numba.typeof(a) is not None for a in args)

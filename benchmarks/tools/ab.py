@@ -43,7 +43,12 @@ def extract(rev: str, folder: Path) -> None:
 def scenarios(package) -> dict:
     paper = importlib.import_module(f"{package.__name__}.scenarios").paper
     case2 = paper(2, duration_s=15.0)
-    return {"case 2": case2, "case 3": paper(3), "case 1": paper(1),
+    case3 = paper(3)
+    # The propeller reading of the AWC's deadzone, in code that has the choice: the flight
+    # that code without it flies, so that both versions fly the same Case 3.
+    if any(f.name == "awc_deadzone" for f in dataclasses.fields(case3)):
+        case3 = dataclasses.replace(case3, awc_deadzone="propeller")
+    return {"case 2": case2, "case 3": case3, "case 1": paper(1),
             "no obstacles": dataclasses.replace(case2, obstacles=())}
 
 
