@@ -336,9 +336,9 @@ def propeller_deadzone(v, vehicle, lower, upper):
                  q2 - saturate(q2, lower[2], upper[2]), q3 - saturate(q3, lower[3], upper[3]), vehicle)
 
 
-@inline_jit
-def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, deadzone_model, loop, previous,
-               guess):
+@jit
+def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, derive_box, deadzone_model, loop,
+               previous, guess):
     """The static AWC term u_A under a reading: deadzone model and loop treatment (see the module).
 
     Parameters
@@ -354,6 +354,9 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
         Bounds of the squared propeller speeds of the propeller deadzone ((rad/s)^2).
     box_lower, box_upper : 4-tuples of float
         Channel limits of the box deadzone (N, N m), e.g. :func:`box_limits`.
+    derive_box : bool
+        Use the box of ``[lower, upper]`` (:func:`box_limits`) instead of ``box_lower``,
+        ``box_upper``: the rate-aware AWC's box, narrowed to what the step can reach.
     deadzone_model : int
         :data:`PROPELLER_DEADZONE` or :data:`BOX_DEADZONE`.
     loop : int
@@ -382,6 +385,8 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
         d = propeller_deadzone(v, vehicle, lower, upper)
         awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
         return awc_residual(nominal, awc, gains, vehicle, lower, upper), awc, guess
+    if derive_box:
+        box_lower, box_upper = box_limits(lower, upper, vehicle)
     # The box: each channel alone. Exact: v + K_i dz_i(v) = u_nom,i has the unique solution
     # with dz_i(v) = dz_i(u_nom,i) / (1 + K_i), so u_A = -K (I + K)^-1 Dz_box(u_nom).
     if loop == DELAYED_LOOP:

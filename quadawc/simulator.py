@@ -26,7 +26,7 @@ import numpy as np
 
 from ._jit import jit
 from .actuators import has_motor_dynamics, motor_step, reachable_squared_speeds
-from .awc import BOX_DEADZONE, DEADZONES, LOOPS, box_deadzone, box_limits, loop_matrix, rows4, tuple4
+from .awc import BOX_DEADZONE, DEADZONES, LOOPS, loop_matrix, rows4, tuple4
 from .control import (
     ControlParams,
     attitude_control,
@@ -274,13 +274,12 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     region = (np.int64(0), np.int64(0), np.int64(0), np.int64(0))  # the static AWC's, kept between steps
     lower = np.zeros(4)
     upper = np.full(4, vehicle.max_squared_speed)
-    box_lower, box_upper = gains.awc_box_lower, gains.awc_box_upper  # the box deadzone's channel limits
-    reading = (gains.awc_deadzone, gains.awc_loop)
     rate_aware = strategy.code == PAPER_STATIC and strategy.option == 1
+    # The static AWC's reading; a rate-aware AWC derives its box from the reachable speeds.
+    reading = (gains.awc_deadzone, gains.awc_loop, rate_aware and not gains.awc_box_fixed)
     dynamic = strategy.code == DYNAMIC
     aw_state = np.zeros(4)  # the dynamic AWC's x_aw: (W, omega1, omega2, omega3) mismatch
     seen_rates = np.empty(3)
-    lost_squared = np.empty(4)
     nominal_squared = np.empty(4)
     lost_wrench = np.empty(4)
     motors = has_motor_dynamics(vehicle)
@@ -369,8 +368,6 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         if settings.saturation:
             if rate_aware:
                 reachable_squared_speeds(motor_speeds, vehicle, h, lower, upper)
-                if not gains.awc_box_fixed:
-                    box_lower, box_upper = box_limits(lower, upper, vehicle)
             squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
             if strategy.code == CLIP:  # the common case, without the dispatcher's call
                 for i in range(4):
@@ -379,8 +376,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
             else:
                 residual, change, wanted, region = allocate(
                     strategy, tuple4(nominal), vehicle, awc_gains_t, awc_loop_t, tuple4(lower), tuple4(upper),
-                    tuple4(aw_state), gains.dynamic_rates, cf * ct, awc_work, region, box_lower, box_upper, reading,
-                    tuple4(awc))
+                    tuple4(aw_state), gains.dynamic_rates, cf * ct, awc_work, region, gains.awc_box_lower,
+                    gains.awc_box_upper, reading, tuple4(awc))
                 for i in range(4):
                     awc[i] = change[i]
                     squared_cmd[i] = wanted[i]
@@ -455,14 +452,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         for i in range(3):
             position_before[i] = state[i]
         if dynamic:
-            if gains.awc_deadzone == BOX_DEADZONE:  # the compensator's model of what saturation took
-                lost_box = box_deadzone(tuple4(commanded), box_lower, box_upper)
-                for i in range(4):
-                    lost_wrench[i] = lost_box[i]
-            else:
-                for i in range(4):
-                    lost_squared[i] = squared_cmd[i] - squared[i]
-                wrench_from_squared_speeds(lost_squared, vehicle, lost_wrench)
+            dynamic_awc.lost_wrench(squared_cmd, squared, commanded, vehicle, gains.awc_box_lower, gains.awc_box_upper,
+                                    gains.awc_deadzone == BOX_DEADZONE, lost_wrench)
             dynamic_awc.update(aw_state, lost_wrench, gains.dynamic_rates, vehicle, cf * ct, h)
         for sub in range(settings.substeps):
             if sub > 0 and motors and settings.saturation:

@@ -132,18 +132,24 @@ def leaf_calls() -> list:
     from .scenarios import paper
     from .sensor import SCAN_WORK_ROWS, scan
     from .simulator import WIND_BLOCK, _log_row, N_COLUMNS, pack
-    from .awc import loop_matrix
+    from .awc import loop_matrix, static_awc
+    from .strategies.dynamic import lost_wrench
     from .wind import tabulate_wind
 
     (_, _, _, _, guidance, directions, world, wind_table, wind_series, settings, _) = pack(paper(3, duration_s=0.01), 1)
     n = directions.shape[1]
     v3, v4, v8 = np.zeros(3), np.zeros(4), np.zeros(8)
+    vehicle, four = Vehicle().params(), (0.0, 0.0, 0.0, 0.0)
     return [  # in the order the kernel reaches them
         (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
         (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.rays_per_azimuth, settings.sensor_range,
                 settings.noise_std, world, np.ones(1, dtype=np.int64), np.zeros((SCAN_WORK_ROWS, n)),
                 np.zeros((n, 3)))),
         (repulsive_velocity, (np.zeros((n, 3)), np.int64(0), np.zeros(3), np.eye(3), guidance, np.zeros(3))),
+        # The static AWC's other readings (box, delayed, open loops) and the dynamic AWC's deadzone.
+        (static_awc, (four, four, (four, four, four, four), vehicle, four, four, four, four, True, np.int64(0),
+                      np.int64(0), four, (np.int64(0),) * 4)),
+        (lost_wrench, (v4, v4, v4, vehicle, four, four, True, np.zeros(4))),
         (tabulate_wind, (np.int64(0), settings.control_step, settings.substeps, wind_table, wind_series,
                          np.zeros((WIND_BLOCK * settings.substeps, 3)))),
         (_log_row, (np.zeros((1, N_COLUMNS)), np.int64(0), 0.0, np.zeros(12), v4, np.zeros(4), v8, np.zeros(4), 0.0,

@@ -28,7 +28,7 @@ def awc_of(nominal, gains, deadzone, loop, previous=FOUR, box=(BOX_LOWER, BOX_UP
     vehicle = Vehicle().params()
     g = loop_matrix(np.array(gains, dtype=float), np.empty((4, 4)))
     residual, awc, _ = static_awc(tuple(map(float, nominal)), tuple(map(float, gains)), tuple(map(tuple, g)),
-                                  vehicle, FOUR, (W2,) * 4, box[0], box[1], deadzone, loop,
+                                  vehicle, FOUR, (W2,) * 4, box[0], box[1], False, deadzone, loop,
                                   tuple(map(float, previous)), NO_GUESS)
     return residual, np.array(awc)
 
@@ -162,3 +162,27 @@ def test_the_readings_are_checked_in_scenarios_and_files():
     s = scenario_from_dict({"case": 3, "awc_deadzone": "propeller", "awc_loop": "open",
                             "awc_box_limits": [10, 0.5, 0.5, 0.1]})
     assert (s.awc_deadzone, s.awc_loop, s.awc_box_limits) == ("propeller", "open", (10.0, 0.5, 0.5, 0.1))
+
+
+def test_the_rate_aware_box_narrows_to_the_reachable_speeds_and_a_given_box_is_fixed():
+    vehicle = dataclasses.replace(paper(3).vehicle, motor_time_constant_s=0.02, max_propeller_acceleration_rad_s2=2e4)
+    base = dataclasses.replace(paper(3, duration_s=3.0), vehicle=vehicle)
+    fly = {(s, fixed): simulate(dataclasses.replace(base, strategy=s, awc_box_limits=base.awc_box()[1] if fixed
+                                                    else None), log="summary")
+           for s in ("paper-static", "paper-static-rate") for fixed in (False, True)}
+    # A box given in the scenario is used as it is: the rate-aware AWC then flies the plain one, bit for bit.
+    assert fly[("paper-static-rate", True)].path_length_m == fly[("paper-static", True)].path_length_m
+    assert fly[("paper-static", True)].path_length_m == fly[("paper-static", False)].path_length_m
+    # Derived from the reachable speeds, it is narrower, and the flight differs.
+    assert fly[("paper-static-rate", False)].path_length_m != fly[("paper-static", False)].path_length_m
+
+
+def test_the_dynamic_awc_is_driven_by_the_deadzone_of_its_reading(params):
+    from quadawc.strategies.dynamic import lost_wrench
+
+    squared_cmd, squared = np.array([5e5, 3e5, 2e5, 4.5e5]), np.array([W2, 3e5, 2e5, W2])
+    commanded = np.array([14.0, 0.9, -0.1, 0.05])
+    box = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, True, np.empty(4))
+    np.testing.assert_allclose(box, [14.0 - T_MAX, 0.9 - TAU12_MAX, 0.0, 0.0], atol=1e-12)
+    propeller = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, False, np.empty(4))
+    np.testing.assert_allclose(propeller, paper_mixer() @ (squared_cmd - squared), rtol=1e-12)

@@ -133,8 +133,9 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
         The static AWC's region of the last step (zeros: none).
     box_lower, box_upper : 4-tuples of float
         The channel limits of the static AWC's box deadzone (N, N m).
-    reading : 2-tuple of int
-        The static AWC's deadzone model and loop treatment (:func:`quadawc.awc.static_awc`).
+    reading : 3-tuple
+        The static AWC's deadzone model, loop treatment (ints) and whether its box is that of
+        ``[lower, upper]`` (:func:`quadawc.awc.static_awc`).
     previous : 4-tuple of float
         The last step's AWC term (the delayed loop's memory).
 

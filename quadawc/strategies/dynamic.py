@@ -27,10 +27,11 @@ from __future__ import annotations
 
 import math
 
-from .._jit import inline_jit
-from ..saturation import inverse_mixer
+from .._jit import inline_jit, jit
+from ..awc import box_deadzone
+from ..saturation import inverse_mixer, mixer
 
-__all__ = ["allocate", "update", "input_gains"]
+__all__ = ["allocate", "update", "input_gains", "lost_wrench"]
 
 
 @inline_jit
@@ -59,3 +60,21 @@ def update(memory, deadzone, rates, vehicle, tilt, step):
     for i in range(4):
         decay = math.exp(-rates[i] * step)
         memory[i] = decay * memory[i] - (1.0 - decay) / rates[i] * b[i] * deadzone[i]
+
+
+@jit
+def lost_wrench(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box, out):
+    """The deadzone Dz that drives x_aw, into ``out`` (N, N m).
+
+    ``box`` False (the propeller deadzone): what the propellers took, M (q_cmd - q),
+    exactly zero when nothing saturates. ``box`` True: Dz_box of the command on the fixed
+    channel limits ``box_lower``, ``box_upper`` (4-tuples), the compensator's own model.
+    """
+    if box:
+        d = box_deadzone((commanded[0], commanded[1], commanded[2], commanded[3]), box_lower, box_upper)
+    else:
+        d = mixer(squared_cmd[0] - squared[0], squared_cmd[1] - squared[1], squared_cmd[2] - squared[2],
+                  squared_cmd[3] - squared[3], vehicle)
+    for i in range(4):
+        out[i] = d[i]
+    return out

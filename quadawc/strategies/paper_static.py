@@ -18,7 +18,7 @@ control step by :func:`quadawc.awc.static_awc` under the scenario's reading:
 from __future__ import annotations
 
 from .._jit import inline_jit
-from ..awc import static_awc
+from ..awc import EXACT_LOOP, PROPELLER_DEADZONE, solve_static_awc_loop, static_awc
 from ..saturation import inverse_mixer
 
 __all__ = ["allocate"]
@@ -30,11 +30,15 @@ def allocate(nominal, gains, loop, vehicle, lower, upper, box_lower, box_upper, 
 
     ``guess`` is the region of the last step's solution (the solver's first guess), and
     ``region`` this step's; ``loop`` is :func:`quadawc.awc.loop_matrix`, row by row;
-    ``reading`` is (deadzone model, loop treatment) as :func:`quadawc.awc.static_awc`
-    takes them, ``previous`` the last step's u_A.
+    ``reading`` is (deadzone model, loop treatment, whether the box is derived from
+    ``[lower, upper]``) as :func:`quadawc.awc.static_awc` takes them, ``previous`` the last
+    step's u_A.
     """
-    residual, awc, region = static_awc(nominal, gains, loop, vehicle, lower, upper, box_lower, box_upper, reading[0],
-                                       reading[1], previous, guess)
+    if reading[0] == PROPELLER_DEADZONE and reading[1] == EXACT_LOOP:  # Remark 4.2's reading: the solver, directly
+        residual, awc, region = solve_static_awc_loop(nominal, gains, loop, vehicle, lower, upper, guess)
+    else:
+        residual, awc, region = static_awc(nominal, gains, loop, vehicle, lower, upper, box_lower, box_upper,
+                                           reading[2], reading[0], reading[1], previous, guess)
     squared = inverse_mixer(nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3],
                             vehicle)
     return residual, awc, squared, region
