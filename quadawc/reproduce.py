@@ -32,7 +32,7 @@ DEFAULT_READING = "box"
 CASE_NAMES = {"1": "no saturation", "2": "saturation, no AWC", "3-box": "saturation with AWC",
               "3-propeller": "saturation with AWC"}
 READINGS = {"3-box": "box", "3-propeller": "propeller"}
-_LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3 (box)", "3-propeller": "Case 3 (propeller)"}
+_LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
 
 
 def case_scenario(case: str, *, layout: str = "default", max_duration_s: float = 60.0, gains: Gains | None = None):
