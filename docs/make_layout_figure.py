@@ -2,17 +2,21 @@
 
 from pathlib import Path
 
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from quadawc.plots import plot_top_view
-from quadawc.scenarios import PAPER_LAYOUTS, paper
-from quadawc import simulate
+from quadawc.reproduce import CASES, run_cases
+from quadawc.scenarios import PAPER_LAYOUTS
 
+LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
 layouts = list(PAPER_LAYOUTS)
-fig, axes = plt.subplots(1, len(layouts), figsize=(4 * len(layouts), 4))
+fig = Figure(figsize=(4 * len(layouts), 4))
+axes = fig.subplots(1, len(layouts))
 for ax, layout in zip(axes, layouts):
-    results = [simulate(paper(case, layout=layout, duration_s=60.0)) for case in (1, 2, 3)]
-    plot_top_view(results[0].scenario, None, results, ["Case 1", "Case 2", "Case 3"], title=layout, ax=ax)
-axes[0].legend(fontsize=7, loc="lower left")
-fig.tight_layout()
+    results = run_cases(layout=layout)
+    plot_top_view(results["1"].scenario, None, [results[c] for c in CASES], [LABELS[c] for c in CASES], title=layout,
+                  ax=ax)
+handles, labels = axes[0].get_legend_handles_labels()
+fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+fig.tight_layout(rect=(0, 0.08, 1, 1))
 fig.savefig(Path(__file__).with_name("layouts.png"), dpi=90)

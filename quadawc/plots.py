@@ -1,31 +1,39 @@
 """Figures of flights: the paper's Figures 6-14 and the same plots for any run.
 
-All functions take :class:`~quadawc.simulator.Result` objects, draw with Matplotlib's
-non-interactive Agg backend and write a PNG. Heights are drawn upwards: the plots show
-altitude -z, since the inertial k axis points down.
+All functions take :class:`~quadawc.simulator.Result` objects and return a Matplotlib
+:class:`~matplotlib.figure.Figure`, written as a PNG where a ``path`` is given. They draw
+on figures made without pyplot (no backend is chosen, no window opens, nothing is left
+registered) and inside ``matplotlib.rc_context(STYLE)``: importing this module and
+calling its functions leave Matplotlib's global state as it was. Single-axes plots take an
+``ax`` to draw into instead. Heights are drawn upwards: the plots show altitude -z, since
+the inertial k axis points down.
 """
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Sequence
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-
-from .world import Box, Cylinder, Sphere  # noqa: E402
+from .world import Box, Cylinder, Sphere
 
 __all__ = [
     "CASE_COLORS",
+    "STYLE",
     "plot_trajectories",
     "plot_propeller_speeds",
     "plot_distance",
     "plot_velocities",
     "plot_euler_angles",
+    "plot_top_view",
+    "plot_strategy_trajectories",
+    "plot_gust_sweep",
+    "plot_largest_gust",
 ]
 
 #: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red (box
@@ -33,17 +41,25 @@ __all__ = [
 CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728", "3-propeller": "#9467bd"}
 _PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
 
-plt.rcParams.update(
-    {
-        "figure.dpi": 110,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "axes.spines.top": False,
-        "axes.spines.right": False,
-        "font.size": 10,
-        "legend.frameon": False,
-    }
-)
+#: The rcParams every figure of this module is drawn with (inside ``matplotlib.rc_context``).
+STYLE = {
+    "figure.dpi": 110,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "font.size": 10,
+    "legend.frameon": False,
+}
+
+
+def _styled(function):
+    """Run a plotting function inside ``rc_context(STYLE)``: the style applies to its figure only."""
+    @functools.wraps(function)
+    def styled(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return function(*args, **kwargs)
+    return styled
 
 
 def _plottable(result):
@@ -107,9 +123,11 @@ def _draw_obstacle(ax, obstacle) -> None:
                                              edgecolor="0.4", linewidth=0.5))
 
 
-def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path, title: str = "") -> Path:
+@_styled
+def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path | None = None,
+                      title: str = "") -> Figure:
     """3-D trajectories with the obstacles, start and destination (the paper's Figure 6)."""
-    fig = plt.figure(figsize=(8, 6.5))
+    fig = Figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
     results = [_plottable(r) for r in results]
     scenario = results[0].scenario
@@ -141,7 +159,9 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     return _save(fig, path)
 
 
-def plot_propeller_speeds(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
+@_styled
+def plot_propeller_speeds(result, path: str | Path | None = None, title: str = "",
+                          labels: Sequence[str] | None = None) -> Figure:
     """Propeller speeds with the limit w_max (the paper's Figures 7-9).
 
     Solid lines are the speeds the propellers deliver; where they saturate, the commanded
@@ -149,7 +169,8 @@ def plot_propeller_speeds(result, path: str | Path, title: str = "", labels: Seq
     results: one panel each, titled by ``labels``, on a shared time axis.
     """
     results, names = _panels(result, labels)
-    fig, axes = plt.subplots(len(results), 1, figsize=(8, 1.0 + 3.0 * len(results)), sharex=True, squeeze=False)
+    fig = Figure(figsize=(8, 1.0 + 3.0 * len(results)))
+    axes = fig.subplots(len(results), 1, sharex=True, squeeze=False)
     for ax, result, name in zip(axes[:, 0], results, names):
         result = _plottable(result)
         t = result.time
@@ -178,10 +199,12 @@ def plot_propeller_speeds(result, path: str | Path, title: str = "", labels: Seq
     return _save(fig, path)
 
 
-def plot_distance(results: Sequence, labels: Sequence[str], path: str | Path, title: str = "") -> Path:
+@_styled
+def plot_distance(results: Sequence, labels: Sequence[str], path: str | Path | None = None, title: str = "",
+                  ax=None) -> Figure:
     """Distance from the vehicle to the destination (the paper's Figure 10)."""
     results = [_plottable(r) for r in results]
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax, own = _axes(ax, (8, 4))
     _shade_wind(ax, results[0])
     for i, (result, label) in enumerate(zip(results, labels)):
         ax.plot(result.time, result.column("distance_to_goal"), color=_color(result, i), lw=1.8, label=label)
@@ -190,13 +213,14 @@ def plot_distance(results: Sequence, labels: Sequence[str], path: str | Path, ti
     ax.set_ylim(bottom=0)
     ax.set_title(title or "Distance to the destination")
     ax.legend()
-    return _save(fig, path)
+    return _save(fig, path) if own else fig
 
 
-def _tracking(result, names, desired, ylabels, path, title, labels=None) -> Path:
+@_styled
+def _tracking(result, names, desired, ylabels, path, title, labels=None) -> Figure:
     results, headings = _panels(result, labels)
-    fig, axes = plt.subplots(3, len(results), figsize=(8 if len(results) == 1 else 5.5 * len(results), 6.5),
-                             sharex="col", squeeze=False)
+    fig = Figure(figsize=(8 if len(results) == 1 else 5.5 * len(results), 6.5))
+    axes = fig.subplots(3, len(results), sharex="col", squeeze=False)
     for column, (result, heading) in enumerate(zip(results, headings)):
         result = _plottable(result)
         t = result.time
@@ -215,34 +239,43 @@ def _tracking(result, names, desired, ylabels, path, title, labels=None) -> Path
     return _save(fig, path)
 
 
-def plot_velocities(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
+def plot_velocities(result, path: str | Path | None = None, title: str = "",
+                    labels: Sequence[str] | None = None) -> Figure:
     """Velocities U, V, W against the desired X_d (the paper's Figures 11 and 13); a list: side by side."""
     return _tracking(result, ("U", "V", "W"), ("U_d", "V_d", "W_d"), ("U (m/s)", "V (m/s)", "W (m/s, down)"),
                      path, title or "Translational velocities", labels)
 
 
-def plot_euler_angles(result, path: str | Path, title: str = "", labels: Sequence[str] | None = None) -> Path:
+def plot_euler_angles(result, path: str | Path | None = None, title: str = "",
+                      labels: Sequence[str] | None = None) -> Figure:
     """Euler angles against the desired Gamma_d (the paper's Figures 12 and 14); a list: side by side."""
     return _tracking(result, ("phi", "theta", "psi"), ("phi_d", "theta_d", "psi_d"),
                      ("$\\phi$ (rad)", "$\\theta$ (rad)", "$\\psi$ (rad)"), path, title or "Euler angles", labels)
 
 
-def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
+def _save(fig, path: str | Path | None) -> Figure:
+    """Lay ``fig`` out, write it to ``path`` (if not None) and return it."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    if path is not None:
+        fig.savefig(Path(path), dpi=110)
+    return fig
 
 
-def plot_top_view(scenario, path: str | Path, results: Sequence = (), labels: Sequence[str] = (),
-                  title: str = "", ax=None) -> Path | None:
+def _axes(ax, figsize):
+    """``ax`` and its figure, or a new figure's single axes (``own`` True: this call lays it out and saves it)."""
+    if ax is not None:
+        return ax.figure, ax, False
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(), True
+
+
+@_styled
+def plot_top_view(scenario, path: str | Path | None = None, results: Sequence = (), labels: Sequence[str] = (),
+                  title: str = "", ax=None) -> Figure:
     """Top view (x-y) of a scenario's obstacles, start and destination, with optional paths."""
     from matplotlib.patches import Circle, Rectangle
 
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(5, 4.2))
+    fig, ax, own = _axes(ax, (5, 4.2))
     for obstacle in scenario.obstacles:
         style = dict(facecolor="0.6", edgecolor="0.3", alpha=0.6)
         if isinstance(obstacle, Cylinder):
@@ -266,14 +299,16 @@ def plot_top_view(scenario, path: str | Path, results: Sequence = (), labels: Se
     if own:
         ax.legend(fontsize=8, loc="best")
         return _save(fig, path)
-    return None
+    return fig
 
 
-def plot_strategy_trajectories(results: dict, path: str | Path, title: str = "") -> Path:
+@_styled
+def plot_strategy_trajectories(results: dict, path: str | Path | None = None, title: str = "") -> Figure:
     """Top view and altitude of every strategy's flight, overlaid."""
     names = list(results)
     first = next(iter(results.values()))
-    fig, (top, side) = plt.subplots(1, 2, figsize=(12, 6), gridspec_kw={"width_ratios": [1.2, 1]})
+    fig = Figure(figsize=(12, 6))
+    top, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1]})
     plot_top_view(first.scenario, None, [], [], title="top view", ax=top)
     for i, name in enumerate(names):
         r = _plottable(results[name])
@@ -291,15 +326,16 @@ def plot_strategy_trajectories(results: dict, path: str | Path, title: str = "")
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
     fig.suptitle(title)
     fig.tight_layout(rect=(0, 0.16, 1, 1))
-    fig.savefig(Path(path), dpi=110)
-    plt.close(fig)
-    return Path(path)
+    if path is not None:
+        fig.savefig(Path(path), dpi=110)
+    return fig
 
 
-def plot_gust_sweep(sweep: list[dict], strategies: Sequence[str], path: str | Path) -> Path:
+@_styled
+def plot_gust_sweep(sweep: list[dict], strategies: Sequence[str], path: str | Path | None = None, ax=None) -> Figure:
     """Arrival (1) or not (0) against gust magnitude, one line per strategy, markers by termination."""
     markers = {"reached": "o", "collided": "x", "tipped_over": "v", "diverged": "s", "timed_out": "d"}
-    fig, ax = plt.subplots(figsize=(8, 0.45 * len(strategies) + 1.8))
+    fig, ax, own = _axes(ax, (8, 0.45 * len(strategies) + 1.8))
     for i, name in enumerate(strategies):
         rows = sorted((r for r in sweep if r["strategy"] == name), key=lambda r: r["gust_n"])
         for r in rows:
@@ -309,14 +345,15 @@ def plot_gust_sweep(sweep: list[dict], strategies: Sequence[str], path: str | Pa
     ax.set_xlabel("gust magnitude (N)")
     ax.set_title("Gust sweep: o reached, x collided, v tipped over, d timed out, s diverged")
     ax.grid(True, axis="x")
-    return _save(fig, path)
+    return _save(fig, path) if own else fig
 
 
-def plot_largest_gust(largest: dict, path: str | Path, title: str = "") -> Path:
+@_styled
+def plot_largest_gust(largest: dict, path: str | Path | None = None, title: str = "", ax=None) -> Figure:
     """Bar chart of the largest gust each strategy survives."""
     names = list(largest)
     values = [largest[n] if largest[n] is not None else 0.0 for n in names]
-    fig, ax = plt.subplots(figsize=(8, 0.45 * len(names) + 1.5))
+    fig, ax, own = _axes(ax, (8, 0.45 * len(names) + 1.5))
     bars = ax.barh(names, values, color=[f"C{i}" for i in range(len(names))])
     for bar, value, name in zip(bars, values, names):
         label = "none" if largest[name] is None else f"{value:.2f} N"
@@ -324,4 +361,4 @@ def plot_largest_gust(largest: dict, path: str | Path, title: str = "") -> Path:
     ax.invert_yaxis()
     ax.set_xlabel("largest gust survived (N)")
     ax.set_title(title or "Largest gust survived")
-    return _save(fig, path)
+    return _save(fig, path) if own else fig

@@ -173,10 +173,8 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
         If ``results_dir`` holds no results, or a ``heatmap`` column does not exist.
     """
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import pandas as pd
+    from matplotlib.figure import Figure  # no pyplot: no backend is chosen, nothing stays registered
 
     results_dir = Path(results_dir)
     frame = read_results(results_dir)
@@ -218,7 +216,8 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     gust_levels, gust_binned = _levels(frame[gust])
     grouped = frame.assign(_gust=gust_levels).groupby(["strategy", "_gust"])["reached"].agg(["sum", "size"])
     arrival_vs_gust: dict[str, dict] = {}
-    fig, ax = plt.subplots(figsize=(8.5, 4.6))
+    fig = Figure(figsize=(8.5, 4.6))
+    ax = fig.subplots()
     levels_x = np.sort(np.unique(gust_levels.to_numpy(dtype=float)))
     spacing = float(np.min(np.diff(levels_x))) if levels_x.size > 1 else 1.0
     markers = "osD^vP*X"
@@ -250,11 +249,11 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     fig.tight_layout()
     path = out / "arrival_vs_gust.png"
     fig.savefig(path, dpi=150)
-    plt.close(fig)
     files.append(path)
 
     # ------------------------------------------------------------ path lengths
-    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    fig = Figure(figsize=(7.5, 4.6))
+    ax = fig.subplots()
     data = [frame[(frame["strategy"] == s) & frame["reached"]]["path_length_m"].to_numpy(dtype=float)
             for s in strategies]
     positions = np.arange(1, len(strategies) + 1)
@@ -285,14 +284,14 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     fig.tight_layout()
     path = out / "path_length.png"
     fig.savefig(path, dpi=150)
-    plt.close(fig)
     files.append(path)
 
     # ------------------------------------------------------------ terminations
     order = ["reached", "timed_out", "collided", "tipped_over", "diverged"]
     shade = {"reached": "#4c9a5a", "timed_out": "#e0b84a", "collided": "#c8553d", "tipped_over": "#7b4ea3",
              "diverged": "#555555"}
-    fig, ax = plt.subplots(figsize=(7.5, 0.6 * len(strategies) + 1.6))
+    fig = Figure(figsize=(7.5, 0.6 * len(strategies) + 1.6))
+    ax = fig.subplots()
     left = np.zeros(len(strategies))
     for label in order:
         shares = np.array([per_strategy[s]["terminations"].get(label, 0) / per_strategy[s]["runs"]
@@ -312,7 +311,6 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     fig.tight_layout()
     path = out / "terminations.png"
     fig.savefig(path, dpi=150)
-    plt.close(fig)
     files.append(path)
 
     # ------------------------------------------------------------ heat map
@@ -333,7 +331,8 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
         table = frame.assign(_x=x_levels, _y=y_levels).groupby(["_y", "_x"])["reached"].agg(["mean", "size"])
         rates = table["mean"].unstack("_x")
         sizes = table["size"].unstack("_x")
-        fig, ax = plt.subplots(figsize=(max(5.5, 0.9 * rates.shape[1] + 3), max(3.5, 0.55 * rates.shape[0] + 2)))
+        fig = Figure(figsize=(max(5.5, 0.9 * rates.shape[1] + 3), max(3.5, 0.55 * rates.shape[0] + 2)))
+        ax = fig.subplots()
         numeric_y = pd.api.types.is_numeric_dtype(rates.index) and not pd.api.types.is_bool_dtype(rates.index)
         image = ax.imshow(rates.to_numpy(dtype=float), cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto",
                           origin="lower" if numeric_y else "upper")
@@ -355,7 +354,6 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
         fig.tight_layout()
         path = out / f"heatmap_{_file_part(x_col)}_{_file_part(y_col)}.png"
         fig.savefig(path, dpi=150)
-        plt.close(fig)
         files.append(path)
         heat = {"x": x_col, "y": y_col,
                 "arrival_rate": {_fmt(y): {_fmt(x): _finite(rates.at[y, x]) for x in rates.columns}

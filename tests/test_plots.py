@@ -1,0 +1,59 @@
+"""Figures: no side effects on Matplotlib's global state, an ``ax`` to draw into, a Figure returned."""
+
+import subprocess
+import sys
+
+import pytest
+from matplotlib.figure import Figure
+
+from quadawc import simulate
+from quadawc.plots import STYLE, plot_distance, plot_largest_gust, plot_propeller_speeds, plot_top_view
+from quadawc.scenarios import paper
+
+CHILD = """
+import json, sys
+import matplotlib
+before = {k: repr(v) for k, v in dict.items(matplotlib.rcParams)}  # raw: no backend resolution
+backend = matplotlib.rcParams._get_backend_or_none()
+import quadawc.plots, quadawc.report
+from quadawc import simulate
+from quadawc.scenarios import paper
+r = simulate(paper(2, duration_s=0.2))
+quadawc.plots.plot_propeller_speeds(r, sys.argv[1])
+after = {k: repr(v) for k, v in dict.items(matplotlib.rcParams)}
+print(json.dumps({"same": before == after, "backend": [backend, matplotlib.rcParams._get_backend_or_none()],
+                  "pyplot": "matplotlib.pyplot" in sys.modules}))
+"""
+
+
+def test_importing_and_plotting_leave_matplotlib_as_it_was(tmp_path):
+    import json
+
+    out = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path / "w.png")], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report == {"same": True, "backend": [report["backend"][0]] * 2, "pyplot": False}
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+
+
+@pytest.fixture(scope="module")
+def flight():
+    return simulate(paper(2, duration_s=1.0))
+
+
+def test_a_plot_draws_into_the_given_axes_and_returns_its_figure(flight, tmp_path):
+    fig = Figure()
+    left, right = fig.subplots(1, 2)
+    assert plot_distance([flight], ["Case 2"], ax=right) is fig
+    assert len(right.lines) == 1 and not left.lines
+    assert plot_top_view(flight.scenario, ax=left, results=[flight], labels=["Case 2"]) is fig
+    assert plot_largest_gust({"clip": 3.8, "px4": None}, ax=left) is fig
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_a_plot_alone_makes_a_styled_figure_and_writes_it_when_asked(flight, tmp_path):
+    fig = plot_propeller_speeds(flight, tmp_path / "speeds.png")
+    assert isinstance(fig, Figure) and fig.dpi == STYLE["figure.dpi"]
+    assert (tmp_path / "speeds.png").stat().st_size > 10_000
+    assert plot_distance([flight], ["Case 2"]).axes[0].get_ylabel() == "distance to destination (m)"
