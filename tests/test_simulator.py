@@ -17,17 +17,23 @@ def paper_results():
     return {case: simulate(paper(case, duration_s=60.0)) for case in (1, 2, 3)}
 
 
-def test_hover_stays_put():
-    scenario = Scenario(start_m=(0, 0, -2), destination_m=(0, 0, -2.0 + 1e-3),
-                        simulation=Simulation(duration_s=2.0))
-    result = simulate(scenario)
-    assert result.termination is Termination.REACHED
-    assert result.duration_s == 0.0
-    hover = Scenario(start_m=(0, 0, -2), destination_m=(0, 0, -2.0), simulation=Simulation(duration_s=1.0,
-                     goal_tolerance_m=1e-9))
-    r = simulate(hover)
-    # Already at the destination within 1e-9 m: the hover equilibrium holds exactly.
-    assert r.termination is Termination.REACHED
+def test_a_vertical_hop_never_tilts_and_ends_in_hover_at_the_papers_speed():
+    # 0.5 m straight up (k down) in free air: the command is along b3 only, so no torque
+    # arises, and once there the propellers hold m g / 4: sqrt(1.01 * 9.81 / (4 * 7.5e-6))
+    # = 574.69 rad/s, the paper's hover speed.
+    hop = Scenario(start_m=(0, 0, -2), destination_m=(0, 0, -2.5),
+                   simulation=Simulation(duration_s=8.0, goal_tolerance_m=1e-12))
+    r = simulate(hop, log="full")
+    assert r.termination is Termination.TIMED_OUT  # a goal of 1e-12 m is never met: it flies the whole 8 s
+    for angle in ("phi", "theta", "psi", "omega1", "omega2", "omega3", "x", "y", "U", "V"):
+        assert np.all(r.column(angle) == 0.0), angle
+    z = r.column("z")
+    assert z.min() > -2.5 - 0.05 and abs(z[-1] + 2.5) < 1e-3  # it rises 0.5 m, overshooting < 5 cm, and settles
+    speeds = r.columns_of("w1", "w2", "w3", "w4")
+    assert np.all(speeds == speeds[:, :1])  # four equal propellers at every step
+    assert speeds[:, 0].max() > 600.0  # it climbs with more than hover thrust
+    assert speeds[-1, 0] == pytest.approx(np.sqrt(1.01 * 9.81 / (4 * 7.5e-6)), abs=0.05)
+    assert speeds[-1, 0] == pytest.approx(574.69, abs=0.06)
 
 
 def test_reaches_a_destination_in_free_space():
