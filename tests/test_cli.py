@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import subprocess
 import sys
@@ -180,12 +181,19 @@ def test_compare_on_a_short_horizon(tmp_path, capsys):
                  "--strategies", "clip,paper-static,px4,dynamic"]) == 0
     table = json.loads((out / "compare.json").read_text())
     assert set(table["strategies"]) == {"clip", "paper-static", "px4", "dynamic"}
-    for row in table["strategies"].values():
-        for key in ("path_length_m", "termination", "time_to_destination_s", "max_tilt_deg", "time_saturated_s",
-                    "min_clearance_m", "largest_gust_survived_n"):
-            assert key in row
+    # The values are those of the flights themselves (2 s of the paper's scenario).
+    from quadawc import simulate
+    from quadawc.scenarios import paper
+
+    for name, row in table["strategies"].items():
+        flight = simulate(dataclasses.replace(paper(3, duration_s=2.0), strategy=name), log="summary")
+        assert row["path_length_m"] == flight.path_length_m and row["termination"] == flight.termination.label
+        assert row["time_saturated_s"] == flight.metrics["time_saturated_s"]
+        assert (row["awc_deadzone"], row["k_A"]) == ("box", 1.0)
     sweep = json.loads((out / "gust_sweep.json").read_text())
-    assert len(sweep) == 4 * 3
+    assert len([r for r in sweep if not r.get("refined")]) == 4 * 3
+    # Nothing arrives within 2 s: no gust is survived, so nothing is refined.
+    assert all(row["largest_gust_survived_n"] is None for row in table["strategies"].values())
     for name in ("trajectories", "gust_sweep", "largest_gust"):
         assert (out / f"{name}.png").stat().st_size > 5_000
     assert "| clip |" in capsys.readouterr().out
