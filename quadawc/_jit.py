@@ -11,13 +11,12 @@ so that a diverging flight ends with the termination ``diverged`` rather than an
 exception from inside the kernel.
 
 ``fastmath={"contract"}`` lets the compiler fuse a multiply and an add into one FMA
-instruction (one rounding instead of two): about 7 % less time per control step. No other
-fast-math flag is set: NaN and infinity keep their meaning (divergence is detected by
-them), and the order of operations is the source's. (With "arcp", "nsz" and "reassoc"
-too, a step took 4-8 % less again, but the two strategy families' kernels then rounded
-the same unsaturated flight differently, and every strategy would no longer reproduce
-it bit for bit, as tests/test_strategies.py requires.) Results differ from the pure-Python
-execution, and between compiled callers of the same function, by rounding only.
+instruction (one rounding instead of two). No other fast-math flag is set: NaN and
+infinity keep their meaning (divergence is detected by them), and the order of operations
+is the source's; with "arcp", "nsz" or "reassoc" the two strategy families' kernels would
+round the same unsaturated flight differently, and every strategy would no longer
+reproduce it bit for bit, as tests/test_strategies.py requires. Results differ from the
+pure-Python execution, and between compiled callers of the same function, by rounding only.
 """
 
 from __future__ import annotations

@@ -80,8 +80,8 @@ def loop_matrix(gains, out):
 
 
 # The solver's helpers are compiled functions of their own, not inlined at Numba's level:
-# they take no arrays, LLVM inlines them, and a cold start compiles each once (1 s less
-# than inlining them at each call site).
+# they take no arrays, so LLVM can inline them, and a cold start compiles each once rather
+# than at each call site (benchmarks/README.md has the compile times).
 
 
 @jit

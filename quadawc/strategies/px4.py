@@ -125,8 +125,8 @@ def px4_work() -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- core
-# The two leaves (gain, column copy) are inlined into their callers; inlining more made
-# the compiled allocator slower, not faster.
+# The two leaves (gain, column copy) are inlined into their callers; the rest are calls,
+# which the compiled allocator runs faster than a fully inlined body (benchmarks/README.md).
 @inline_jit
 def compute_desaturation_gain(desaturation_vector, actuator_sp, actuator_min, actuator_max):
     """Gain k that, added as ``k * desaturation_vector``, removes the largest saturation.
