@@ -25,7 +25,7 @@ import typing
 from pathlib import Path
 from typing import Any
 
-from .scenario import Gains, Guidance, Scenario, Simulation
+from .scenario import Gains, Guidance, Scenario, Simulation, paper_case
 from .sensor import Sensor
 from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -187,9 +187,11 @@ def _scenario(data: dict, prefix: str) -> Scenario:
             parts[key] = _convert(data[key], annotation, key)
     if "case" in data:
         case = data["case"]
-        if isinstance(case, bool) or case not in (1, 2, 3):
-            raise ConfigError(f"case: expected 1, 2 or 3, got {case!r}")
-        implied = {"saturation": case != 1, "strategy": "clip" if case == 2 else "paper-static"}
+        try:
+            chosen = paper_case(case)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+        implied = {"saturation": chosen.saturation, "strategy": chosen.strategy}
         for key, value in implied.items():
             if key in parts and parts[key] != value and not (key == "strategy" and case == 1):
                 raise ConfigError(f"{key}: {parts[key]!r} contradicts case = {case}")

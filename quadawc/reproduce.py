@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 from .plots import plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories, plot_velocities
-from .scenario import Gains
+from .scenario import PAPER_CASES, Gains
 from .scenarios import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 from .runner import simulate
 from .simulator import Result
@@ -29,8 +29,7 @@ PAPER_HORIZON_S = 15.0
 CASES = ("1", "2", "3-box", "3-propeller")
 #: The reading Table 1's plain "3" row (and ``cases["3"]`` of table1.json) reports.
 DEFAULT_READING = "box"
-CASE_NAMES = {"1": "no saturation", "2": "saturation, no AWC", "3-box": "saturation with AWC",
-              "3-propeller": "saturation with AWC"}
+CASE_NAMES = {case: PAPER_CASES[int(case[0])].name for case in CASES}
 READINGS = {"3-box": "box", "3-propeller": "propeller"}
 _LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
 

@@ -20,13 +20,40 @@ from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from .world import Box, Cylinder, Obstacle, Sphere, encode_world, signed_distance
 
-__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel"]
+__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
+           "PaperCase", "PAPER_CASES", "paper_case"]
 
 #: Saturation-handling strategies available to a run (with ``saturation=True``).
 STRATEGIES = tuple(_STRATEGIES)
 #: The AWC's deadzone models and loop treatments (``Scenario.awc_deadzone``, ``Scenario.awc_loop``).
 AWC_DEADZONES = tuple(_DEADZONES)
 AWC_LOOPS = tuple(_LOOPS)
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """One of the paper's three cases (Section 4): what saturates, and what handles it."""
+
+    number: int
+    name: str
+    saturation: bool  # whether the propellers saturate
+    strategy: str  # the saturation handling (Case 1: the scenario's default, which nothing exercises)
+
+
+#: The one table of the paper's cases, read by :func:`quadawc.scenarios.paper`, scenario
+#: files' ``case`` key, sweep specs and :attr:`Scenario.case`.
+PAPER_CASES = {
+    1: PaperCase(1, "no saturation", False, "paper-static"),
+    2: PaperCase(2, "saturation, no AWC", True, "clip"),
+    3: PaperCase(3, "saturation with AWC", True, "paper-static"),
+}
+
+
+def paper_case(case) -> PaperCase:
+    """The :class:`PaperCase` numbered ``case``; a ValueError names what was given otherwise."""
+    if isinstance(case, bool) or case not in PAPER_CASES:
+        raise ValueError(f"case: expected 1, 2 or 3, got {case!r}")
+    return PAPER_CASES[case]
 
 WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
 
@@ -337,4 +364,4 @@ class Scenario:
         """The paper's case number this scenario corresponds to (1, 2, 3), or None."""
         if not self.saturation:
             return 1
-        return {"clip": 2, "paper-static": 3}.get(self.strategy)
+        return next((c.number for c in PAPER_CASES.values() if c.saturation and c.strategy == self.strategy), None)

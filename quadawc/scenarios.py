@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .scenario import Gains, Guidance, Scenario, Simulation
+from .scenario import Gains, Guidance, Scenario, Simulation, paper_case
 from .sensor import Sensor
 from .vehicle import Vehicle
 from .wind import RectangularGust
@@ -83,8 +83,7 @@ def paper(case: int = 3, *, layout: str = "default", duration_s: float = 15.0) -
     The obstacles, the sensor and the numerical settings are quadawc's choices (see
     :func:`paper_obstacles` and the README).
     """
-    if case not in (1, 2, 3):
-        raise ValueError(f"case: expected 1, 2 or 3, got {case!r}")
+    chosen = paper_case(case)
     vehicle = Vehicle()
     gust = RectangularGust(
         magnitude_n=PAPER_GUST_FRACTION * vehicle.max_propeller_thrust_n,
@@ -102,7 +101,7 @@ def paper(case: int = 3, *, layout: str = "default", duration_s: float = 15.0) -
         wind=(gust,),
         start_m=(-0.2, 2.0, 3.0),
         destination_m=(4.0, 0.0, 1.1),
-        saturation=case != 1,
-        strategy="clip" if case == 2 else "paper-static",
+        saturation=chosen.saturation,
+        strategy=chosen.strategy,
         simulation=Simulation(duration_s=duration_s),
     )

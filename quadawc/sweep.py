@@ -42,7 +42,7 @@ import numpy as np
 
 from . import __version__
 from .config import ConfigError, load_scenario, read_toml, scenario_from_dict
-from .scenario import Scenario
+from .scenario import Scenario, paper_case
 from .simulator import COLUMNS, METRICS, Termination
 from .worlds import GENERATORS, WorldError
 
@@ -423,8 +423,10 @@ def _base_scenario(data: dict, source: str, base_dir: Path) -> Scenario:
 
             case = data.get("case", 3)
             layout = data.get("layout", "default")
-            if isinstance(case, bool) or case not in (1, 2, 3):
-                raise _fail(source, "case", f"expected 1, 2 or 3, got {case!r}")
+            try:
+                paper_case(case)
+            except ValueError as error:
+                raise _fail(source, "case", str(error).removeprefix("case: ")) from None
             if not isinstance(layout, str):
                 raise _fail(source, "layout", f"expected a string, got {layout!r}")
             try:

@@ -5,11 +5,15 @@ import dataclasses
 import pytest
 
 from quadawc import Cylinder, Gains, Guidance, Scenario, Simulation, Vehicle
+from quadawc.scenario import PAPER_CASES
 from quadawc.scenarios import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 
 
 def test_the_papers_cases_and_their_settings():
     assert [paper(c).case for c in (1, 2, 3)] == [1, 2, 3]
+    assert [(c.saturation, c.strategy, c.name) for c in PAPER_CASES.values()] == [
+        (False, "paper-static", "no saturation"), (True, "clip", "saturation, no AWC"),
+        (True, "paper-static", "saturation with AWC")]
     assert (paper(1).saturation, paper(2).strategy, paper(3).strategy) == (False, "clip", "paper-static")
     assert (paper(3).awc_deadzone, paper(3).awc_loop, paper(3).awc_box_limits) == ("box", "exact", None)
     s = paper(3)
