@@ -188,6 +188,10 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
     axes = _axis_columns(frame, campaign)
+    if "strategy:name" in frame.columns:
+        # An axis over the strategy with names (e.g. with the AWC's reading and gains beside it,
+        # `fields = ["strategy", "awc_deadzone", ...]`): its names are what the report compares.
+        frame = frame.assign(strategy=frame["strategy:name"].astype(str))
     strategies = sorted(frame["strategy"].unique())
     colors = _colors(strategies)
     name = campaign.get("name", results_dir.name)

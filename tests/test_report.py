@@ -102,3 +102,27 @@ def test_report_errors_and_wilson_interval(tmp_path):
     low, high = wilson_interval(17, 20)
     assert (round(low, 3), round(high, 3)) == (0.640, 0.948)  # the textbook Wilson interval for 17/20
     assert wilson_interval(0, 4)[0] == 0.0 and wilson_interval(4, 4)[1] == 1.0
+
+
+def test_a_named_strategy_axis_is_what_the_report_compares(tmp_path):
+    spec = tmp_path / "readings.toml"
+    spec.write_text(textwrap.dedent("""
+        name = "readings"
+        base = "paper"
+        case = 3
+        [set]
+        "simulation.duration_s" = 2.0
+        [[axis]]
+        fields = ["strategy", "awc_deadzone"]
+        names = ["clip", "box", "propeller"]
+        values = [["clip", "box"], ["paper-static", "box"], ["paper-static", "propeller"]]
+    """))
+    out = tmp_path / "out"
+    run_sweep(load_spec(spec), out)
+    summary = report(out)["summary"]
+    assert set(summary["strategies"]) == {"clip", "box", "propeller"}
+    frame = read_results(out)
+    for name in ("box", "propeller"):
+        runs = frame[frame["strategy:name"] == name]
+        assert summary["strategies"][name]["runs"] == len(runs) == 1
+        assert summary["strategies"][name]["terminations"] == runs["termination"].value_counts().to_dict()
