@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .scenario import Scenario
+from .validate import integer
 from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, pack, run_kernel
 
 __all__ = ["simulate", "simulate_batch"]
@@ -74,12 +75,8 @@ def simulate_batch(
     for i, scenario in enumerate(scenarios):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenarios[{i}]: expected a Scenario, got {type(scenario).__name__}")
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise ValueError(f"chunk_size: must be a positive integer, got {chunk_size!r}")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    elif isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers: expected a positive integer, got {workers!r}")
+    integer("chunk_size", chunk_size, minimum=1)
+    workers = (os.cpu_count() or 1) if workers is None else integer("workers", workers, minimum=1)
     if not scenarios:
         return []
     _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight

@@ -15,6 +15,7 @@ import numpy as np
 
 from .awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, box_limits
 from .sensor import Sensor
+from .validate import boolean, choice, integer, non_negative, positive, vector
 from .strategies import STRATEGIES as _STRATEGIES
 from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -75,24 +76,6 @@ def _matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
     return tuple(tuple(float(v) for v in row) for row in array)
 
 
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a positive number, got {value!r}")
-    return float(value)
-
-
-def _vector(name: str, value, size: int) -> tuple[float, ...]:
-    try:
-        values = tuple(value)
-    except TypeError:
-        raise ValueError(f"{name}: expected {size} numbers, got {value!r}") from None
-    if len(values) != size or not all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values
-    ):
-        raise ValueError(f"{name}: expected {size} finite numbers, got {list(values)!r}")
-    return tuple(float(v) for v in values)
-
-
 @dataclass(frozen=True)
 class Gains:
     """Controller and AWC gains, eqs. (11), (12), (33), (49); defaults are the paper's.
@@ -130,7 +113,7 @@ class Gains:
     dynamic_awc_rates: tuple[float, float, float, float] = (5.0, 25.0, 25.0, 25.0)
 
     def __post_init__(self) -> None:
-        rates = _vector("dynamic_awc_rates", self.dynamic_awc_rates, 4)
+        rates = vector("dynamic_awc_rates", self.dynamic_awc_rates, 4)
         if any(r <= 0 for r in rates):
             raise ValueError(f"dynamic_awc_rates: must all be positive, got {list(rates)}")
         object.__setattr__(self, "dynamic_awc_rates", rates)
@@ -138,16 +121,14 @@ class Gains:
         object.__setattr__(self, "k_gamma", _matrix3("k_gamma", self.k_gamma))
         if isinstance(self.k_a, (int, float)) and not isinstance(self.k_a, bool):
             object.__setattr__(self, "k_a", (float(self.k_a),) * 3)
-        k_a = _vector("k_a", self.k_a, 3)
+        k_a = vector("k_a", self.k_a, 3)
         for v in k_a:
             if v < 0:
                 raise ValueError(f"k_a: must be >= 0, got {list(k_a)}")
         object.__setattr__(self, "k_a", k_a)
         for name in ("k_w", "k_u", "k_v", "derivative_time_constant_s"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
-        if isinstance(self.k_A, bool) or not isinstance(self.k_A, (int, float)) or not self.k_A >= 0:
-            raise ValueError(f"k_A: must be a number >= 0, got {self.k_A!r}")
-        object.__setattr__(self, "k_A", float(self.k_A))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, "k_A", non_negative("k_A", self.k_A))
 
 
 @dataclass(frozen=True)
@@ -179,18 +160,18 @@ class Guidance:
     rate_hz: float = 100.0
 
     def __post_init__(self) -> None:
-        inner = _vector("inner_semi_axes_m", self.inner_semi_axes_m, 3)
-        outer = _vector("outer_semi_axes_m", self.outer_semi_axes_m, 3)
+        inner = vector("inner_semi_axes_m", self.inner_semi_axes_m, 3)
+        outer = vector("outer_semi_axes_m", self.outer_semi_axes_m, 3)
         for name, axes in (("inner_semi_axes_m", inner), ("outer_semi_axes_m", outer)):
             for v in axes:
-                _positive(name, v)
+                positive(name, v)
         if not all(o > i for o, i in zip(outer, inner)):
             raise ValueError(f"outer_semi_axes_m: each must exceed the inner one, got {list(outer)} vs {list(inner)}")
         object.__setattr__(self, "inner_semi_axes_m", inner)
         object.__setattr__(self, "outer_semi_axes_m", outer)
         for name in ("desired_speed_m_s", "stopping_distance_m", "max_potential_m_s", "rate_hz"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
-        poles = _vector("filter_poles", self.filter_poles, 4)
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        poles = vector("filter_poles", self.filter_poles, 4)
         if any(p >= 0 for p in poles):
             raise ValueError(f"filter_poles: must all be negative, got {list(poles)}")
         object.__setattr__(self, "filter_poles", poles)
@@ -223,11 +204,9 @@ class Simulation:
 
     def __post_init__(self) -> None:
         for name in ("duration_s", "control_rate_hz", "goal_tolerance_m"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
         for name in ("integration_substeps", "log_every"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}: must be a positive integer, got {value!r}")
+            object.__setattr__(self, name, integer(name, getattr(self, name), minimum=1))
 
     @property
     def control_step_s(self) -> float:
@@ -306,8 +285,8 @@ class Scenario:
     simulation: Simulation = field(default_factory=Simulation)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "start_m", _vector("start_m", self.start_m, 3))
-        object.__setattr__(self, "destination_m", _vector("destination_m", self.destination_m, 3))
+        object.__setattr__(self, "start_m", vector("start_m", self.start_m, 3))
+        object.__setattr__(self, "destination_m", vector("destination_m", self.destination_m, 3))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "wind", tuple(self.wind))
         for i, obstacle in enumerate(self.obstacles):
@@ -316,16 +295,12 @@ class Scenario:
         for i, model in enumerate(self.wind):
             if not hasattr(model, "encode"):
                 raise ValueError(f"wind[{i}]: expected a wind model, got {model!r}")
-        if not isinstance(self.saturation, bool):
-            raise ValueError(f"saturation: expected true or false, got {self.saturation!r}")
-        if self.strategy not in STRATEGIES:
-            raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)}, got {self.strategy!r}")
-        if not isinstance(self.awc_deadzone, str) or self.awc_deadzone not in AWC_DEADZONES:
-            raise ValueError(f"awc_deadzone: expected one of {', '.join(AWC_DEADZONES)}, got {self.awc_deadzone!r}")
-        if not isinstance(self.awc_loop, str) or self.awc_loop not in AWC_LOOPS:
-            raise ValueError(f"awc_loop: expected one of {', '.join(AWC_LOOPS)}, got {self.awc_loop!r}")
+        boolean("saturation", self.saturation)
+        choice("strategy", self.strategy, STRATEGIES)
+        choice("awc_deadzone", self.awc_deadzone, AWC_DEADZONES)
+        choice("awc_loop", self.awc_loop, AWC_LOOPS)
         if self.awc_box_limits is not None:
-            limits = _vector("awc_box_limits", self.awc_box_limits, 4)
+            limits = vector("awc_box_limits", self.awc_box_limits, 4)
             if any(v <= 0 for v in limits):
                 raise ValueError(f"awc_box_limits: must all be positive (T_max, tau1_max, tau2_max, tau3_max in N and "
                                  f"N m), got {list(limits)}")

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import inline_jit, jit
+from .validate import integer, non_negative, number, positive
 from .world import cast_rays, columns_may_meet, signed_distance
 
 __all__ = ["Sensor", "ray_directions", "scan", "normal_sample", "SCAN_WORK_ROWS"]
@@ -57,17 +58,15 @@ class Sensor:
 
     def __post_init__(self) -> None:
         for name in ("range_m", "azimuth_fov_deg", "azimuth_resolution_deg", "elevation_resolution_deg", "rate_hz"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise ValueError(f"{name}: must be a positive number, got {value!r}")
-        if not 0 <= self.elevation_fov_deg <= 180:
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        elevation = number("elevation_fov_deg", self.elevation_fov_deg)
+        if not 0 <= elevation <= 180:
             raise ValueError(f"elevation_fov_deg: must lie in [0, 180], got {self.elevation_fov_deg!r}")
+        object.__setattr__(self, "elevation_fov_deg", elevation)
         if self.azimuth_fov_deg > 360:
             raise ValueError(f"azimuth_fov_deg: must be at most 360, got {self.azimuth_fov_deg!r}")
-        if not self.range_noise_std_m >= 0:
-            raise ValueError(f"range_noise_std_m: must be >= 0, got {self.range_noise_std_m!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed: must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "range_noise_std_m", non_negative("range_noise_std_m", self.range_noise_std_m))
+        object.__setattr__(self, "seed", integer("seed", self.seed, minimum=0))
 
     def directions(self) -> np.ndarray:
         """Unit ray directions in B, shape (n_rays, 3)."""

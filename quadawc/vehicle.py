@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .validate import non_negative, number, positive, vector
+
 __all__ = ["Vehicle", "VehicleParams"]
 
 
@@ -75,25 +77,24 @@ class Vehicle:
     max_propeller_acceleration_rad_s2: float = math.inf
 
     def __post_init__(self) -> None:
-        tau = self.motor_time_constant_s
-        if isinstance(tau, bool) or not isinstance(tau, (int, float)) or not math.isfinite(tau) or tau < 0:
-            raise ValueError(f"motor_time_constant_s: must be a number >= 0, got {tau!r}")
-        rate = self.max_propeller_acceleration_rad_s2
-        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or math.isnan(rate) or rate <= 0:
-            raise ValueError(f"max_propeller_acceleration_rad_s2: must be a positive number or inf, got {rate!r}")
+        object.__setattr__(self, "motor_time_constant_s", non_negative("motor_time_constant_s",
+                                                                       self.motor_time_constant_s))
+        rate = number("max_propeller_acceleration_rad_s2", self.max_propeller_acceleration_rad_s2, minimum=0.0,
+                      strict=True, finite=False)  # inf: no rate limit
+        object.__setattr__(self, "max_propeller_acceleration_rad_s2", rate)
         for field in fields(self):
             if field.name in ("motor_time_constant_s", "max_propeller_acceleration_rad_s2"):
                 continue
             value = getattr(self, field.name)
-            values = value if isinstance(value, tuple) else (value,)
-            if field.name == "inertia_kg_m2" and len(values) != 3:
-                raise ValueError(f"inertia_kg_m2: expected 3 principal moments, got {len(values)}")
-            for item in values:
-                if isinstance(item, bool) or not isinstance(item, (int, float)):
-                    raise ValueError(f"{field.name}: expected a number, got {item!r}")
-                if not math.isfinite(item) or item <= 0.0:
-                    raise ValueError(f"{field.name}: must be positive and finite, got {item!r}")
-        object.__setattr__(self, "inertia_kg_m2", tuple(float(v) for v in self.inertia_kg_m2))
+            if field.name == "inertia_kg_m2":
+                moments = vector("inertia_kg_m2", value, 3)
+                for moment in moments:
+                    positive("inertia_kg_m2", moment)
+                object.__setattr__(self, field.name, moments)
+            else:
+                if not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+                    raise ValueError(f"{field.name}: expected a number, got {value!r}")
+                object.__setattr__(self, field.name, positive(field.name, value))
 
     # ----------------------------------------------------------------- derived
     @property

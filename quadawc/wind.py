@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import inline_jit, jit
+from .validate import integer, number
 
 __all__ = [
     "ConstantWind",
@@ -95,10 +96,7 @@ class RectangularGust:
     end_s: float = 3.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.magnitude_n, bool) or not isinstance(self.magnitude_n, (int, float)):
-            raise ValueError(f"magnitude_n: expected a number, got {self.magnitude_n!r}")
-        if not math.isfinite(self.magnitude_n) or self.magnitude_n < 0:
-            raise ValueError(f"magnitude_n: must be >= 0, got {self.magnitude_n!r}")
+        object.__setattr__(self, "magnitude_n", number("magnitude_n", self.magnitude_n, minimum=0.0))
         object.__setattr__(self, "direction", _unit(self.direction))
         if not (math.isfinite(self.start_s) and math.isfinite(self.end_s)) or not self.start_s < self.end_s:
             raise ValueError(f"start_s, end_s: expected start_s < end_s, got {self.start_s!r}, {self.end_s!r}")
@@ -106,18 +104,6 @@ class RectangularGust:
     def encode(self, duration_s: float = 0.0):
         f = [self.magnitude_n * d for d in self.direction]
         return np.array([RECTANGULAR, *f, self.start_s, self.end_s, 0.0, 0.0]), None
-
-
-def _number(value, name: str, *, minimum: float | None = None, strict: bool = False) -> float:
-    """``value`` as a finite float (not a bool); ``minimum`` with ``strict`` means ``value > minimum``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if minimum is not None and (value <= minimum if strict else value < minimum):
-        raise ValueError(f"{name}: must be {'>' if strict else '>='} {minimum:g}, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -164,24 +150,24 @@ class OneMinusCosineGust:
     airspeed_m_s: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "magnitude_n", _number(self.magnitude_n, "magnitude_n", minimum=0.0))
+        object.__setattr__(self, "magnitude_n", number("magnitude_n", self.magnitude_n, minimum=0.0))
         object.__setattr__(self, "direction", _unit(self.direction))
-        object.__setattr__(self, "start_s", _number(self.start_s, "start_s"))
+        object.__setattr__(self, "start_s", number("start_s", self.start_s))
         if (self.duration_s is None) == (self.length_m is None):
             raise ValueError(
                 "duration_s, length_m: give exactly one (duration_s, or length_m with airspeed_m_s), "
                 f"got duration_s={self.duration_s!r}, length_m={self.length_m!r}"
             )
         if self.duration_s is not None:
-            object.__setattr__(self, "duration_s", _number(self.duration_s, "duration_s", minimum=0.0, strict=True))
+            object.__setattr__(self, "duration_s", number("duration_s", self.duration_s, minimum=0.0, strict=True))
             if self.airspeed_m_s is not None:
                 raise ValueError(f"airspeed_m_s: only with length_m, not with duration_s; got {self.airspeed_m_s!r}")
         else:
-            object.__setattr__(self, "length_m", _number(self.length_m, "length_m", minimum=0.0, strict=True))
+            object.__setattr__(self, "length_m", number("length_m", self.length_m, minimum=0.0, strict=True))
             if self.airspeed_m_s is None:
                 raise ValueError("airspeed_m_s: required with length_m (the gust lasts length_m / airspeed_m_s)")
             object.__setattr__(self, "airspeed_m_s",
-                               _number(self.airspeed_m_s, "airspeed_m_s", minimum=0.0, strict=True))
+                               number("airspeed_m_s", self.airspeed_m_s, minimum=0.0, strict=True))
 
     @property
     def total_duration_s(self) -> float:
@@ -375,7 +361,7 @@ class DrydenTurbulence:
     sample_rate_hz: float = 100.0
 
     def __post_init__(self) -> None:
-        altitude = _number(self.altitude_m, "altitude_m", minimum=0.0, strict=True)
+        altitude = number("altitude_m", self.altitude_m, minimum=0.0, strict=True)
         if altitude > LOW_ALTITUDE_LIMIT_M:
             raise ValueError(
                 f"altitude_m: the low-altitude Dryden form holds up to {LOW_ALTITUDE_LIMIT_M:g} m (1000 ft), "
@@ -389,7 +375,7 @@ class DrydenTurbulence:
             )
         if self.wind_speed_20ft_m_s is not None:
             object.__setattr__(self, "wind_speed_20ft_m_s",
-                               _number(self.wind_speed_20ft_m_s, "wind_speed_20ft_m_s", minimum=0.0))
+                               number("wind_speed_20ft_m_s", self.wind_speed_20ft_m_s, minimum=0.0))
         else:
             try:
                 values = tuple(self.intensities_m_s)
@@ -398,18 +384,14 @@ class DrydenTurbulence:
             if len(values) != 3:
                 raise ValueError(f"intensities_m_s: expected 3 numbers, got {len(values)}")
             object.__setattr__(self, "intensities_m_s",
-                               tuple(_number(v, "intensities_m_s", minimum=0.0) for v in values))
-        object.__setattr__(self, "airspeed_m_s", _number(self.airspeed_m_s, "airspeed_m_s", minimum=0.0, strict=True))
-        object.__setattr__(self, "heading_rad", _number(self.heading_rad, "heading_rad"))
+                               tuple(number("intensities_m_s", v, minimum=0.0) for v in values))
+        object.__setattr__(self, "airspeed_m_s", number("airspeed_m_s", self.airspeed_m_s, minimum=0.0, strict=True))
+        object.__setattr__(self, "heading_rad", number("heading_rad", self.heading_rad))
         object.__setattr__(self, "force_per_velocity_n_s_m",
-                           _number(self.force_per_velocity_n_s_m, "force_per_velocity_n_s_m", minimum=0.0))
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ValueError(f"seed: expected an integer, got {self.seed!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed: must be >= 0, got {self.seed!r}")
-        object.__setattr__(self, "seed", int(self.seed))
+                           number("force_per_velocity_n_s_m", self.force_per_velocity_n_s_m, minimum=0.0))
+        object.__setattr__(self, "seed", integer("seed", self.seed, minimum=0))
         object.__setattr__(self, "sample_rate_hz",
-                           _number(self.sample_rate_hz, "sample_rate_hz", minimum=0.0, strict=True))
+                           number("sample_rate_hz", self.sample_rate_hz, minimum=0.0, strict=True))
 
     @property
     def length_scales_m(self) -> tuple[float, float, float]:
@@ -430,7 +412,7 @@ class DrydenTurbulence:
 
     def sample_count(self, duration_s: float) -> int:
         """Samples that cover [0, duration_s] and one step more: ``ceil(duration_s f_s) + 2``."""
-        duration_s = _number(duration_s, "duration_s", minimum=0.0)
+        duration_s = number("duration_s", duration_s, minimum=0.0)
         return int(math.ceil(duration_s * self.sample_rate_hz - 1e-9)) + 2
 
     def velocity_samples(self, duration_s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ from typing import Union
 import numpy as np
 
 from ._jit import inline_jit, jit
+from .validate import positive, vector
 
 __all__ = [
     "SPHERE",
@@ -39,22 +40,6 @@ CYLINDER = 2  #: row [2, cx, cy, 0, radius, z_min, z_max, 0], axis along k
 _NO_HIT = math.inf
 
 
-def _check_vector(name: str, value, size: int) -> tuple[float, ...]:
-    values = tuple(value)
-    if len(values) != size:
-        raise ValueError(f"{name}: expected {size} numbers, got {len(values)}")
-    for item in values:
-        if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-            raise ValueError(f"{name}: expected finite numbers, got {item!r}")
-    return tuple(float(v) for v in values)
-
-
-def _check_positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a positive number, got {value!r}")
-    return float(value)
-
-
 @dataclass(frozen=True)
 class Sphere:
     """A solid sphere: centre in I (m) and radius (m)."""
@@ -63,8 +48,8 @@ class Sphere:
     radius_m: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center_m", _check_vector("center_m", self.center_m, 3))
-        object.__setattr__(self, "radius_m", _check_positive("radius_m", self.radius_m))
+        object.__setattr__(self, "center_m", vector("center_m", self.center_m, 3))
+        object.__setattr__(self, "radius_m", positive("radius_m", self.radius_m))
 
     def encode(self) -> np.ndarray:
         return np.array([SPHERE, *self.center_m, self.radius_m, 0.0, 0.0, 0.0])
@@ -78,10 +63,10 @@ class Box:
     size_m: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center_m", _check_vector("center_m", self.center_m, 3))
-        size = _check_vector("size_m", self.size_m, 3)
+        object.__setattr__(self, "center_m", vector("center_m", self.center_m, 3))
+        size = vector("size_m", self.size_m, 3)
         for s in size:
-            _check_positive("size_m", s)
+            positive("size_m", s)
         object.__setattr__(self, "size_m", size)
 
     def encode(self) -> np.ndarray:
@@ -98,9 +83,9 @@ class Cylinder:
     z_range_m: tuple[float, float] = (-10.0, 10.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center_m", _check_vector("center_m", self.center_m, 2))
-        object.__setattr__(self, "radius_m", _check_positive("radius_m", self.radius_m))
-        z = _check_vector("z_range_m", self.z_range_m, 2)
+        object.__setattr__(self, "center_m", vector("center_m", self.center_m, 2))
+        object.__setattr__(self, "radius_m", positive("radius_m", self.radius_m))
+        z = vector("z_range_m", self.z_range_m, 2)
         if not z[0] < z[1]:
             raise ValueError(f"z_range_m: expected [z_min, z_max] with z_min < z_max, got {list(z)}")
         object.__setattr__(self, "z_range_m", z)

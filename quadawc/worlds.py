@@ -20,6 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .validate import integer, non_negative
 from .world import Box, Cylinder, encode_world, world_clearance
 
 __all__ = ["WorldError", "forest", "rooms", "GENERATORS", "clearance"]
@@ -54,18 +55,6 @@ def _range(value, name: str, *, positive: bool = False) -> tuple[float, float]:
     return low, high
 
 
-def _nonnegative(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-        raise WorldError(f"{name}: must be a number >= 0, got {value!r}")
-    return float(value)
-
-
-def _count(value, name: str, *, minimum: int = 0) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise WorldError(f"{name}: must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _default_area(start, destination, area_m, padding_m):
     if area_m is not None:
         try:
@@ -73,7 +62,7 @@ def _default_area(start, destination, area_m, padding_m):
         except (TypeError, ValueError):
             raise WorldError(f"area_m: expected [[x_min, x_max], [y_min, y_max]], got {area_m!r}") from None
         return _range(x_range, "area_m[0]"), _range(y_range, "area_m[1]")
-    padding = _nonnegative(padding_m, "padding_m")
+    padding = non_negative("padding_m", padding_m, error=WorldError)
     xs, ys = (start[0], destination[0]), (start[1], destination[1])
     return (min(xs) - padding, max(xs) + padding), (min(ys) - padding, max(ys) + padding)
 
@@ -139,13 +128,14 @@ def forest(
     tuple of Cylinder
     """
     start, destination = _point(start_m, "start_m"), _point(destination_m, "destination_m")
-    count = _count(count, "count")
+    count = integer("count", count, minimum=0, error=WorldError)
     radii = _range(radius_m, "radius_m", positive=True)
     (x0, x1), (y0, y1) = _default_area(start, destination, area_m, padding_m)
     z_range = _default_z(start, destination, z_range_m)
-    required = _nonnegative(vehicle_radius_m, "vehicle_radius_m") + _nonnegative(margin_m, "margin_m")
-    gap = _nonnegative(min_gap_m, "min_gap_m")
-    tries = _count(max_tries, "max_tries", minimum=1)
+    required = (non_negative("vehicle_radius_m", vehicle_radius_m, error=WorldError)
+                + non_negative("margin_m", margin_m, error=WorldError))
+    gap = non_negative("min_gap_m", min_gap_m, error=WorldError)
+    tries = integer("max_tries", max_tries, minimum=1, error=WorldError)
     rng = _rng(seed)
     pillars: list[Cylinder] = []
     for index in range(count):
@@ -243,19 +233,20 @@ def rooms(
         n_x, n_y = rooms
     except (TypeError, ValueError):
         raise WorldError(f"rooms: expected [n_x, n_y], got {rooms!r}") from None
-    n_x, n_y = _count(n_x, "rooms[0]", minimum=1), _count(n_y, "rooms[1]", minimum=1)
+    n_x, n_y = integer("rooms[0]", n_x, minimum=1, error=WorldError), integer("rooms[1]", n_y, minimum=1, error=WorldError)
     (x0, x1), (y0, y1) = _default_area(start, destination, area_m, padding_m)
     if not (x1 > x0 and y1 > y0):
         raise WorldError(f"area_m: must have positive extent, got {[[x0, x1], [y0, y1]]}")
     z_range = _default_z(start, destination, z_range_m)
-    thickness = _nonnegative(wall_thickness_m, "wall_thickness_m")
+    thickness = non_negative("wall_thickness_m", wall_thickness_m, error=WorldError)
     if thickness <= 0:
         raise WorldError(f"wall_thickness_m: must be positive, got {wall_thickness_m!r}")
-    door = _nonnegative(door_width_m, "door_width_m")
-    clutter = _count(clutter, "clutter")
+    door = non_negative("door_width_m", door_width_m, error=WorldError)
+    clutter = integer("clutter", clutter, minimum=0, error=WorldError)
     sizes = _range(clutter_size_m, "clutter_size_m", positive=True)
-    required = _nonnegative(vehicle_radius_m, "vehicle_radius_m") + _nonnegative(margin_m, "margin_m")
-    tries = _count(max_tries, "max_tries", minimum=1)
+    required = (non_negative("vehicle_radius_m", vehicle_radius_m, error=WorldError)
+                + non_negative("margin_m", margin_m, error=WorldError))
+    tries = integer("max_tries", max_tries, minimum=1, error=WorldError)
     if not isinstance(outer_walls, bool):
         raise WorldError(f"outer_walls: expected true or false, got {outer_walls!r}")
     rng = _rng(seed)

@@ -25,7 +25,7 @@ def write(tmp_path, text):
         ("[vehicle]\nmasss_kg = 1.0\n", "vehicle: unknown key 'masss_kg'"),
         ("colour = 'red'\n", "unknown key 'colour'"),
         ("[vehicle]\nmass_kg = 'heavy'\n", "vehicle.mass_kg: expected a number, got a string"),
-        ("[vehicle]\nmass_kg = -1.0\n", "vehicle.mass_kg: must be positive"),
+        ("[vehicle]\nmass_kg = -1.0\n", "vehicle.mass_kg: must be a positive number, got -1.0"),
         ("[vehicle]\ninertia_kg_m2 = [1.0, 2.0]\n", "vehicle.inertia_kg_m2: expected 3 numbers, got 2"),
         ("[simulation]\nintegration_substeps = 1.5\n", "simulation.integration_substeps: expected an integer"),
         ("[gains]\nk_w = 0.0\n", "gains.k_w: must be a positive number"),

@@ -54,7 +54,7 @@ def test_guidance_and_simulation_checks():
         Guidance(outer_semi_axes_m=(0.5, 1.15, 0.85))
     with pytest.raises(ValueError, match="filter_poles: must all be negative"):
         Guidance(filter_poles=(-10.0, -10.0, 1.0, -10.0))
-    with pytest.raises(ValueError, match="integration_substeps: must be a positive integer"):
+    with pytest.raises(ValueError, match="integration_substeps: must be an integer >= 1, got 0"):
         Simulation(integration_substeps=0)
     sim = Simulation(control_rate_hz=1000.0)
     assert sim.control_step_s == 0.001

@@ -30,8 +30,11 @@ def test_the_default_grid_by_hand():
     ("azimuth_resolution_deg", True, "azimuth_resolution_deg: must be a positive number"),
     ("elevation_fov_deg", 200.0, "elevation_fov_deg: must lie in \\[0, 180\\]"),
     ("azimuth_fov_deg", 400.0, "azimuth_fov_deg: must be at most 360"),
-    ("range_noise_std_m", -0.1, "range_noise_std_m: must be >= 0"),
-    ("seed", -1, "seed: must be a non-negative integer"),
+    ("range_noise_std_m", -0.1, "range_noise_std_m: must be a number >= 0"),
+    ("range_noise_std_m", float("inf"), "range_noise_std_m: must be a number >= 0"),
+    ("range_m", float("inf"), "range_m: must be a positive number"),
+    ("seed", -1, "seed: must be an integer >= 0"),
+    ("seed", 1.0, "seed: expected an integer"),
 ])
 def test_a_bad_sensor_names_its_field(field, value, message):
     with pytest.raises(ValueError, match=message):

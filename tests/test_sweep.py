@@ -276,7 +276,7 @@ def test_a_forest_world_per_replicate_with_free_start_and_destination():
 INVALID = [
     ("unknown field", '[[axis]]\nfield = "vehicle.mas_kg"\nvalues = [1.0]\n', ["axis[0]", "vehicle.mas_kg", "mass_kg"]),
     ("bad value", '[[axis]]\nfield = "vehicle.mass_kg"\nvalues = [1.0, -1.0]\n',
-     ["axis[0] (vehicle.mass_kg)", "run 1", "vehicle.mass_kg: must be positive"]),
+     ["axis[0] (vehicle.mass_kg)", "run 1", "vehicle.mass_kg: must be a positive number, got -1.0"]),
     ("start inside an obstacle", '[[axis]]\nfield = "start_m"\nvalues = [[-0.2, 2.0, 3.0], [1.48, 1.2, 2.0]]\n',
      ["axis[0] (start_m)", "run 1", "inside obstacle 0"]),
     ("wrong strategy", '[[axis]]\nfield = "strategy"\nvalues = ["clip", "clap"]\n', ["axis[0] (strategy)", "clap"]),

@@ -1,0 +1,92 @@
+"""The one validation layer: every dataclass, file reader and spec parser checks its input here.
+
+Each function takes the field's ``name`` and the ``value`` given, returns the value in its
+canonical type, and otherwise raises ``error`` (ValueError by default; readers pass their
+own subclass) with a message that names the field and says what was wrong and what was
+given: ``"mass_kg: must be a positive number, got -1.0"``. Booleans are never numbers
+(``True`` is not 1 here), and numbers must be finite unless a function says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable
+
+import numpy as np
+
+__all__ = ["number", "positive", "non_negative", "integer", "boolean", "vector", "choice"]
+
+_NUMBER_TYPES = (int, float, np.integer, np.floating)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, _NUMBER_TYPES) and not isinstance(value, (bool, np.bool_))
+
+
+def number(name: str, value, *, minimum: float | None = None, strict: bool = False, finite: bool = True,
+           error: type[Exception] = ValueError) -> float:
+    """``value`` as a float: a number (not a bool), finite unless ``finite`` is False, and at least
+    ``minimum`` (greater than it with ``strict``)."""
+    if not _is_number(value):
+        raise error(f"{name}: expected a number, got {value!r}")
+    value = float(value)
+    if math.isnan(value):
+        raise error(f"{name}: expected a number, got nan")
+    if finite and math.isinf(value):
+        raise error(f"{name}: must be finite, got {value!r}")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise error(f"{name}: must be {'>' if strict else '>='} {minimum:g}, got {value!r}")
+    return value
+
+
+def positive(name: str, value, *, error: type[Exception] = ValueError) -> float:
+    """A finite number > 0, as a float."""
+    if not _is_number(value) or not math.isfinite(value) or not value > 0:
+        raise error(f"{name}: must be a positive number, got {value!r}")
+    return float(value)
+
+
+def non_negative(name: str, value, *, error: type[Exception] = ValueError) -> float:
+    """A finite number >= 0, as a float."""
+    if not _is_number(value) or not math.isfinite(value) or not value >= 0:
+        raise error(f"{name}: must be a number >= 0, got {value!r}")
+    return float(value)
+
+
+def integer(name: str, value, *, minimum: int | None = None, error: type[Exception] = ValueError) -> int:
+    """An integer (not a bool, not a float), at least ``minimum``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise error(f"{name}: expected an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise error(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def boolean(name: str, value, *, error: type[Exception] = ValueError) -> bool:
+    """True or False (not 0 or 1)."""
+    if not isinstance(value, bool):
+        raise error(f"{name}: expected true or false, got {value!r}")
+    return value
+
+
+def vector(name: str, value, size: int, *, error: type[Exception] = ValueError) -> tuple[float, ...]:
+    """``size`` finite numbers, as a tuple of floats."""
+    if isinstance(value, (str, bytes, dict)):
+        raise error(f"{name}: expected {size} numbers, got {value!r}")
+    try:
+        values = tuple(value)
+    except TypeError:
+        raise error(f"{name}: expected {size} numbers, got {value!r}") from None
+    if len(values) != size:
+        raise error(f"{name}: expected {size} numbers, got {len(values)}: {list(values)!r}")
+    if not all(_is_number(v) and math.isfinite(v) for v in values):
+        raise error(f"{name}: expected {size} finite numbers, got {list(values)!r}")
+    return tuple(float(v) for v in values)
+
+
+def choice(name: str, value, options: Iterable[str], *, error: type[Exception] = ValueError) -> str:
+    """One of ``options`` (strings)."""
+    options = tuple(options)
+    if not isinstance(value, str) or value not in options:
+        raise error(f"{name}: expected one of {', '.join(options)}, got {value!r}")
+    return value
