@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import inline_jit, jit
-from .saturation import inverse_mixer, mixer, saturate
+from .saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
            "rows4", "box_limits", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES", "LOOPS",
@@ -56,17 +56,6 @@ DEADZONES = {"box": BOX_DEADZONE, "propeller": PROPELLER_DEADZONE}
 EXACT_LOOP, DELAYED_LOOP, OPEN_LOOP = 0, 1, 2
 LOOPS = {"exact": EXACT_LOOP, "delayed": DELAYED_LOOP, "open": OPEN_LOOP}
 
-# Sign matrix H of the mixer, M = diag(k, kl, kl, b) H, eq. (64).
-_SIGNS = np.array(
-    [
-        [1.0, 1.0, 1.0, 1.0],
-        [1.0, -1.0, -1.0, 1.0],
-        [1.0, 1.0, -1.0, -1.0],
-        [1.0, -1.0, 1.0, -1.0],
-    ]
-)
-
-
 @jit
 def loop_matrix(gains, out):
     """G = M^-1 diag(gains) M = H' diag(gains) H / 4, shape (4, 4); ``gains`` = (K_A, K_a1..3)."""
@@ -74,7 +63,7 @@ def loop_matrix(gains, out):
         for j in range(4):
             acc = 0.0
             for l in range(4):
-                acc += _SIGNS[l, i] * gains[l] * _SIGNS[l, j]
+                acc += MIXER_SIGNS[l, i] * gains[l] * MIXER_SIGNS[l, j]
             out[i, j] = 0.25 * acc
     return out
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .awc import box_limits
+from .awc import box_limits, loop_matrix
 from .vehicle import Vehicle
 
 __all__ = ["AwcGainDesign", "command_set", "propeller_loop_exact", "box_loop_exact", "delivered_wrench",
@@ -81,8 +81,8 @@ def command_set(vehicle: Vehicle, *, thrusts: int = 12, directions: int = 40,
 
 
 def _loop_matrix(k_A: float, k_a: float) -> np.ndarray:
-    signs = np.array([[1, 1, 1, 1], [1, -1, -1, 1], [1, 1, -1, -1], [1, -1, 1, -1]], dtype=float)
-    return signs.T @ np.diag([k_A, k_a, k_a, k_a]) @ signs / 4.0
+    """G = H' K H / 4 (:func:`quadawc.awc.loop_matrix`, its plain-Python body)."""
+    return getattr(loop_matrix, "py_func", loop_matrix)(np.array([k_A, k_a, k_a, k_a]), np.empty((4, 4)))
 
 
 def propeller_loop_exact(vehicle: Vehicle, commands: np.ndarray, k_A: float, k_a: float) -> np.ndarray:

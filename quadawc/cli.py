@@ -182,6 +182,59 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return main_design(vehicle, args.solver, args.json)
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import SweepInterrupted, arrival_table, run_sweep
+
+    executor = "dask" if args.dask else "local"
+    try:
+        summary = run_sweep(args.spec, args.out, executor=executor, dask_address=args.dask,
+                            batch_size=args.batch_size, workers=args.workers, progress=not args.quiet)
+    except SweepInterrupted as stopped:
+        print(f"quadawc sweep: {stopped.summary.message()}", file=sys.stderr, flush=True)
+        return 130
+    print(summary.message())
+    print(arrival_table(Path(args.out)))
+    print(f"read with pandas.read_parquet('{Path(args.out) / 'runs'}'); summarise with quadawc report {args.out}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import report
+
+    written = report(args.results, args.out, heatmap=tuple(args.heatmap) if args.heatmap else None)
+    print(written["summary_markdown"])
+    print(f"wrote {written['out']}/ ({', '.join(Path(p).name for p in written['files'])})")
+    return 0
+
+
+def _add_campaign_commands(subparsers) -> None:
+    """``quadawc sweep`` and ``quadawc report`` (docs/sweep.md)."""
+    from .sweep import DEFAULT_BATCH_SIZE
+
+    p = subparsers.add_parser("sweep", help="run a Monte Carlo campaign from a sweep TOML file (docs/sweep.md)",
+                              description="Fly every run of a sweep specification into a results folder; running "
+                                          "the same command again resumes and skips the runs already done.")
+    p.add_argument("spec", help="sweep TOML file (see examples/sweep-gusts.toml)")
+    p.add_argument("--out", required=True, help="results folder (campaign.json, spec.toml, runs/*.parquet)")
+    p.add_argument("--dask", metavar="ADDRESS|local", default=None,
+                   help="run on a Dask scheduler at ADDRESS, or on a LocalCluster started here with 'local'")
+    p.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, metavar="N",
+                   help=f"runs per batch, task and Parquet part (default {DEFAULT_BATCH_SIZE})")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads here, or LocalCluster worker processes (default: all cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = subparsers.add_parser("report", help="summary tables and figures of a sweep's results",
+                              description="Arrival rate against gust magnitude per strategy, path-length "
+                                          "distributions, a heat map over two axes, summary.md and summary.json.")
+    p.add_argument("results", help="results folder written by quadawc sweep")
+    p.add_argument("--out", default=None, help="output folder (default: RESULTS/report)")
+    p.add_argument("--heatmap", nargs=2, metavar=("AXIS_X", "AXIS_Y"), default=None,
+                   help="columns for the heat map (default: the spec's first two axes)")
+    p.set_defaults(func=_cmd_report)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="quadawc",
@@ -221,9 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gust-step", type=float, default=1.0, metavar="N", help="step of the sweep (N)")
     p.set_defaults(func=_cmd_compare)
 
-    from .sweep import add_cli as add_sweep_commands
-
-    add_sweep_commands(sub)  # quadawc sweep, quadawc report
+    _add_campaign_commands(sub)  # quadawc sweep, quadawc report
 
     p = sub.add_parser("design", help="design controller and AWC gains by the LMIs of Theorems 3.1 and 3.2")
     p.add_argument("--vehicle", help="TOML file with a [vehicle] table (default: the paper's vehicle)")

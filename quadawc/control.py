@@ -47,7 +47,7 @@ class ControlParams(NamedTuple):
     k_omega: np.ndarray  # (3, 3), N m s / rad, attitude-rate gain K_omega of (11)
     k_a: np.ndarray  # (3,), diagonal of the attitude AWC gain K_a of (11)
     k_w: float  # 1/s, vertical velocity gain K_W of (12)
-    k_aw_thrust: float  # thrust AWC gain K_A of (12)
+    k_A: float  # thrust AWC gain K_A of (12) (k_a above is the attitude one, K_a)
     k_gamma: np.ndarray  # (3, 3), 1/s, attitude gain K_Gamma of (33)
     k_u: float  # 1/s, K_U of (49)
     k_v: float  # 1/s, K_V of (49)

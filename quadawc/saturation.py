@@ -23,9 +23,30 @@ __all__ = [
     "squared_speeds_from_wrench",
     "wrench_from_squared_speeds",
     "saturate_wrench",
-    "saturate_wrench_within",
+    "MIXER_SIGNS",
+    "hover_squared_speed",
     "propeller_speeds_from_squared",
 ]
+
+
+#: The rotor layout H of the mixer M = diag(k, k l, k l, b) H, eq. (64): row c, column i is the
+#: sign with which propeller i's squared speed enters channel c (T, tau1, tau2, tau3). H H' = 4 I.
+#: :func:`mixer` and :func:`inverse_mixer` are this matrix written out for the compiled loop.
+MIXER_SIGNS = np.array(
+    [
+        [1.0, 1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0, 1.0],
+        [1.0, 1.0, -1.0, -1.0],
+        [1.0, -1.0, 1.0, -1.0],
+    ]
+)
+MIXER_SIGNS.flags.writeable = False
+
+
+@inline_jit
+def hover_squared_speed(vehicle):
+    """Squared speed of four equal propellers that hold the vehicle up, m g / (4 k) ((rad/s)^2)."""
+    return vehicle.mass * vehicle.gravity / (4.0 * vehicle.thrust_coefficient)
 
 
 @inline_jit
@@ -103,19 +124,6 @@ def saturate_wrench(wrench, vehicle, squared_out, delivered_out):
     squared_speeds_from_wrench(wrench, vehicle, squared_out)
     for i in range(4):
         squared_out[i] = saturate(squared_out[i], 0.0, vehicle.max_squared_speed)
-    return wrench_from_squared_speeds(squared_out, vehicle, delivered_out)
-
-
-@jit
-def saturate_wrench_within(wrench, vehicle, lower, upper, squared_out, delivered_out):
-    """As :func:`saturate_wrench`, with per-propeller bounds ``lower[i] <= w_i^2 <= upper[i]``.
-
-    The bounds of what each propeller can reach, e.g. within one control step under a
-    rate limit (:func:`quadawc.actuators.reachable_squared_speeds`).
-    """
-    squared_speeds_from_wrench(wrench, vehicle, squared_out)
-    for i in range(4):
-        squared_out[i] = saturate(squared_out[i], lower[i], upper[i])
     return wrench_from_squared_speeds(squared_out, vehicle, delivered_out)
 
 

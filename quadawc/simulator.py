@@ -39,7 +39,8 @@ from .control import desired_attitude_trig
 from .dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from .guidance import GuidanceParams, attractive_velocity, filter_discretisation, filter_step, repulsive_velocity
 from .integrate import rk4_tuple_trig
-from .saturation import propeller_speeds_from_squared, saturate, squared_speeds_from_wrench, wrench_from_squared_speeds
+from .saturation import (hover_squared_speed, propeller_speeds_from_squared, saturate, squared_speeds_from_wrench,
+                         wrench_from_squared_speeds)
 from .strategies import CLIP, DYNAMIC, PAPER_STATIC, STRATEGIES
 from .strategies import dynamic as dynamic_awc
 from .strategies.dispatch import WORK_SIZE, allocate, family
@@ -263,7 +264,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     wind = np.zeros(3)
     wind_block = np.empty((WIND_BLOCK * settings.substeps, 3))
     awc_gains = np.empty(4)
-    awc_gains[0] = gains.k_aw_thrust
+    awc_gains[0] = gains.k_A
     for i in range(3):
         awc_gains[1 + i] = gains.k_a[i]
     awc_loop = np.empty((4, 4))
@@ -283,8 +284,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     nominal_squared = np.empty(4)
     lost_wrench = np.empty(4)
     motors = has_motor_dynamics(vehicle)
-    hover_speed = math.sqrt(min(vehicle.mass * vehicle.gravity / (4.0 * vehicle.thrust_coefficient),
-                                vehicle.max_squared_speed))
+    hover_speed = math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed))
     motor_speeds = np.full(4, hover_speed)  # the vehicle starts in hover
     target_speeds = np.empty(4)
     position_before = np.empty(3)

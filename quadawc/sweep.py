@@ -21,7 +21,6 @@ the order in which batches finish.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import fcntl
 import hashlib
@@ -61,8 +60,7 @@ __all__ = [
     "run_sweep",
     "read_results",
     "read_campaign",
-    "add_cli",
-    "main",
+    "arrival_table",
     "DISTRIBUTIONS",
     "RESULT_COLUMNS",
 ]
@@ -1528,7 +1526,8 @@ def run_sweep(
 
 # ----------------------------------------------------------------------------- command line
 
-def _arrival_table(out: Path) -> str:
+def arrival_table(out: Path) -> str:
+    """Runs and arrival rate per strategy of the results in ``out``, as plain text (what ``quadawc sweep`` prints)."""
     frame = read_results(out)
     if frame.empty:
         return ""
@@ -1537,65 +1536,3 @@ def _arrival_table(out: Path) -> str:
     for strategy, row in table.iterrows():
         lines.append(f"{strategy:<22} {int(row['size']):>5}  {100.0 * row['mean']:5.1f} %")
     return "\n".join(lines)
-
-
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    executor = "dask" if args.dask else "local"
-    try:
-        summary = run_sweep(args.spec, args.out, executor=executor, dask_address=args.dask,
-                            batch_size=args.batch_size, workers=args.workers, progress=not args.quiet)
-    except SweepInterrupted as stopped:
-        print(f"quadawc sweep: {stopped.summary.message()}", file=sys.stderr, flush=True)
-        return 130
-    print(summary.message())
-    print(_arrival_table(Path(args.out)))
-    print(f"read with pandas.read_parquet('{Path(args.out) / 'runs'}'); summarise with quadawc report {args.out}")
-    return 0
-
-
-def _cmd_report(args: argparse.Namespace) -> int:
-    from .report import report
-
-    written = report(args.results, args.out, heatmap=tuple(args.heatmap) if args.heatmap else None)
-    print(written["summary_markdown"])
-    print(f"wrote {written['out']}/ ({', '.join(Path(p).name for p in written['files'])})")
-    return 0
-
-
-def add_cli(subparsers) -> None:
-    """Add ``sweep`` and ``report`` to an :mod:`argparse` subparsers object (their ``func`` returns the exit code)."""
-    p = subparsers.add_parser("sweep", help="run a Monte Carlo campaign from a sweep TOML file (docs/sweep.md)",
-                              description="Fly every run of a sweep specification into a results folder; running "
-                                          "the same command again resumes and skips the runs already done.")
-    p.add_argument("spec", help="sweep TOML file (see examples/sweep-gusts.toml)")
-    p.add_argument("--out", required=True, help="results folder (campaign.json, spec.toml, runs/*.parquet)")
-    p.add_argument("--dask", metavar="ADDRESS|local", default=None,
-                   help="run on a Dask scheduler at ADDRESS, or on a LocalCluster started here with 'local'")
-    p.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, metavar="N",
-                   help=f"runs per batch, task and Parquet part (default {DEFAULT_BATCH_SIZE})")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="threads here, or LocalCluster worker processes (default: all cores)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_sweep)
-
-    p = subparsers.add_parser("report", help="summary tables and figures of a sweep's results",
-                              description="Arrival rate against gust magnitude per strategy, path-length "
-                                          "distributions, a heat map over two axes, summary.md and summary.json.")
-    p.add_argument("results", help="results folder written by quadawc sweep")
-    p.add_argument("--out", default=None, help="output folder (default: RESULTS/report)")
-    p.add_argument("--heatmap", nargs=2, metavar=("AXIS_X", "AXIS_Y"), default=None,
-                   help="columns for the heat map (default: the spec's first two axes)")
-    p.set_defaults(func=_cmd_report)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m quadawc.sweep sweep|report ...``: the same commands as ``quadawc sweep|report``."""
-    from .cli import main as cli_main
-
-    return cli_main(argv)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    from quadawc.sweep import main as _main  # the module's own functions, picklable by name for Dask
-
-    sys.exit(_main())

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .saturation import MIXER_SIGNS, hover_squared_speed
 from .validate import non_negative, number, positive, vector
 
 __all__ = ["Vehicle", "VehicleParams"]
@@ -104,30 +105,19 @@ class Vehicle:
 
     @property
     def mixer(self) -> np.ndarray:
-        """Map M from squared propeller speeds to [T, tau1, tau2, tau3], eq. (64)/(7)."""
+        """Map M = diag(k, k l, k l, b) H from squared propeller speeds to [T, tau1, tau2, tau3], eq. (64)/(7).
+
+        H is :data:`quadawc.saturation.MIXER_SIGNS`, the one statement of the rotor layout.
+        """
         k, l, b = self.thrust_coefficient, self.arm_length_m, self.drag_coefficient
-        return np.array(
-            [
-                [k, k, k, k],
-                [k * l, -k * l, -k * l, k * l],
-                [k * l, k * l, -k * l, -k * l],
-                [b, -b, b, -b],
-            ]
-        )
+        return np.diag([k, k * l, k * l, b]) @ MIXER_SIGNS
 
     @property
     def inverse_mixer(self) -> np.ndarray:
-        """M^-1, from [T, tau1, tau2, tau3] to squared propeller speeds, eq. (63)."""
+        """M^-1 = H' diag(1/k, 1/(k l), 1/(k l), 1/b) / 4 (H H' = 4 I), eq. (63)."""
         k, l, b = self.thrust_coefficient, self.arm_length_m, self.drag_coefficient
         kl = k * l
-        return 0.25 * np.array(
-            [
-                [1 / k, 1 / kl, 1 / kl, 1 / b],
-                [1 / k, -1 / kl, 1 / kl, -1 / b],
-                [1 / k, -1 / kl, -1 / kl, 1 / b],
-                [1 / k, 1 / kl, -1 / kl, -1 / b],
-            ]
-        )
+        return 0.25 * (MIXER_SIGNS.T @ np.diag([1 / k, 1 / kl, 1 / kl, 1 / b]))
 
     @property
     def hover_thrust_n(self) -> float:
@@ -136,8 +126,8 @@ class Vehicle:
 
     @property
     def hover_propeller_speed_rad_s(self) -> float:
-        """Equal propeller speed that holds hover, sqrt(m g / (4 k)) (rad/s)."""
-        return math.sqrt(self.hover_thrust_n / (4.0 * self.thrust_coefficient))
+        """Equal propeller speed that holds hover, sqrt(m g / (4 k)) (rad/s); :func:`quadawc.saturation.hover_squared_speed`."""
+        return math.sqrt(getattr(hover_squared_speed, "py_func", hover_squared_speed)(self.params()))
 
     @property
     def max_propeller_thrust_n(self) -> float:
@@ -166,13 +156,3 @@ class Vehicle:
             float(self.motor_time_constant_s),
             float(self.max_propeller_acceleration_rad_s2),
         )
-
-
-from ._jit import jit  # noqa: E402  (kept beside its one user below)
-
-
-@jit
-def vehicle_from_row(row):
-    """:class:`VehicleParams` from a float row in its field order (the batch kernel's form)."""
-    return VehicleParams(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9], row[10],
-                         row[11])

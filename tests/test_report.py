@@ -17,7 +17,7 @@ EXAMPLE = ROOT / "examples" / "sweep-gusts.toml"
 @pytest.fixture(scope="module")
 def example_results(tmp_path_factory):
     """``quadawc sweep examples/sweep-gusts.toml --out DIR``, as the example says."""
-    from quadawc.sweep import main
+    from quadawc.cli import main
 
     out = tmp_path_factory.mktemp("sweep-gusts") / "out"
     assert main(["sweep", str(EXAMPLE), "--out", str(out), "--quiet"]) == 0

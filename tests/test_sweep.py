@@ -1,6 +1,5 @@
 """Sweeps: spec parsing, expansion, validation, executors, resume after SIGKILL and Ctrl-C, worlds."""
 
-import argparse
 import math
 import signal
 import subprocess
@@ -18,7 +17,6 @@ from quadawc import Cylinder
 from quadawc.scenarios import paper
 from quadawc.sweep import (
     SweepError,
-    add_cli,
     expand,
     load_spec,
     read_campaign,
@@ -433,7 +431,8 @@ def slow_write(self, *args):
     write(self, *args)
     time.sleep({pause})
 sweep._Writer.write = slow_write
-sys.exit(sweep.main(["sweep", sys.argv[1], "--out", sys.argv[2], "--batch-size", "{batch}"]))
+from quadawc.cli import main
+sys.exit(main(["sweep", sys.argv[1], "--out", sys.argv[2], "--batch-size", "{batch}"]))
 """
 
 
@@ -501,10 +500,10 @@ def test_ctrl_c_stops_cleanly_keeps_finished_runs_and_exits_130(tmp_path, refere
     frames_equal(read_results(out), expected)
 
 
-def test_add_cli_adds_sweep_and_report(tmp_path, capsys):
-    parser = argparse.ArgumentParser(prog="quadawc")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_cli(sub)
+def test_the_cli_has_sweep_and_report(tmp_path, capsys):
+    from quadawc.cli import build_parser
+
+    parser = build_parser()
     spec = write_spec(tmp_path, SHORT + '[[axis]]\nfield = "strategy"\nvalues = ["clip", "px4"]\n')
     out = tmp_path / "out"
     args = parser.parse_args(["sweep", str(spec), "--out", str(out), "--batch-size", "1", "--quiet"])
@@ -519,7 +518,7 @@ def test_add_cli_adds_sweep_and_report(tmp_path, capsys):
     args = parser.parse_args(["sweep", str(bad), "--out", str(tmp_path / "bad-out")])
     with pytest.raises(ValueError, match="clap"):
         args.func(args)
-    child = subprocess.run([sys.executable, "-m", "quadawc.sweep", "sweep", str(bad), "--out", str(tmp_path / "x")],
+    child = subprocess.run([sys.executable, "-m", "quadawc.cli", "sweep", str(bad), "--out", str(tmp_path / "x")],
                            capture_output=True, text=True, cwd=ROOT)
     assert child.returncode == 2 and child.stderr.count("\n") == 1 and "axis[0] (strategy)" in child.stderr
 
