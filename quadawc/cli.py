@@ -24,10 +24,27 @@ def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
+def _output_folder(path: str) -> Path:
+    """``path`` as an output folder, created now: a name that is empty or a file fails before any work."""
+    if not path:
+        raise ValueError("--out: expected a folder name, got an empty string")
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from .reproduce import format_layouts, format_table1, layout_sensitivity, run_cases, write_paper_outputs
 
-    out = Path(args.out)
+    out = _output_folder(args.out)
+    if args.design or args.solver is not None:
+        from .design import check_solver
+
+        check_solver(args.solver or "CLARABEL")  # before any flight
+    if not (args.max_duration > 0 and args.max_duration < float("inf")):
+        raise ValueError(f"--max-duration: must be a positive number of seconds, got {args.max_duration!r}")
     start = time.perf_counter()
     _progress(f"flying the paper's three cases, Case 3 under both readings of the AWC's deadzone "
               f"(up to {args.max_duration:g} s each)...")
@@ -81,8 +98,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import simulate
 
     scenario = load_scenario(args.scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(args.out)
     _progress(f"flying {scenario.name} (up to {scenario.simulation.duration_s:g} s)...")
     result = simulate(scenario)
     summary = {"scenario": scenario.name, "case": scenario.case, "strategy": scenario.strategy if scenario.saturation
@@ -115,8 +131,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         for layout in layouts:
             if layout not in PAPER_LAYOUTS:
                 raise ValueError(f"--layout: expected all or one of {', '.join(PAPER_LAYOUTS)}, got {layout!r}")
-    strategies = args.strategies.split(",") if args.strategies else None
-    out = Path(args.out)
+    if args.strategies is not None and not args.strategies.strip(", "):
+        raise ValueError("--strategies: expected comma-separated names, got an empty list")
+    strategies = [name.strip() for name in args.strategies.split(",") if name.strip()] if args.strategies else None
+    out = _output_folder(args.out)
     tables = {}
     for layout in layouts:
         if args.scenario:

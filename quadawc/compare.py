@@ -22,6 +22,7 @@ from .runner import simulate_batch
 from .scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
 from .simulator import Result
 from .strategies import STRATEGIES
+from .validate import LIMITS, number, within
 from .wind import RectangularGust
 
 __all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust", "write_comparison",
@@ -158,8 +159,14 @@ def write_comparison(scenario: Scenario, out: Path, *, strategies: Sequence[str]
     """Run the comparison and the gust sweep; write compare.json/.md, gust_sweep.json and the figures."""
     from .plots import plot_largest_gust, plot_strategy_trajectories, plot_gust_sweep
 
+    number("gust_max_n", gust_max_n, minimum=0.0)  # the sweep's size, checked before any flight
+    number("gust_step_n", gust_step_n, minimum=0.0, strict=True)
+    within("gust_max_n / gust_step_n", gust_max_n / gust_step_n + 1, LIMITS.gust_points, "gust magnitudes",
+           "take a larger step or a smaller maximum")
     out.mkdir(parents=True, exist_ok=True)
     names = list(strategies or DEFAULT_ENTRIES)
+    for name in names:
+        _with_strategy(scenario, name)  # a bad entry fails before any flight
     say = progress or (lambda message: None)
     say(f"flying {len(names)} strategies on {scenario.name}...")
     results = compare_strategies(scenario, names)

@@ -64,6 +64,7 @@ __all__ = [
     "Design",
     "certify",
     "sdp_solvers",
+    "check_solver",
     "solve_lmi",
     "attitude_lmi",
     "velocity_lmi",
@@ -289,7 +290,8 @@ def sdp_solvers() -> list[str]:
     return names
 
 
-def _check_solver(solver: str) -> str:
+def check_solver(solver: str) -> str:
+    """``solver``'s CVXPY name if it is installed and takes semidefinite cones; else :class:`SolverUnavailableError`."""
     name = str(solver).upper()
     available = sdp_solvers()
     if name not in available:
@@ -461,7 +463,7 @@ def solve_lmi(
     SolverFailedError
         If the solver raises an error.
     """
-    name = _check_solver(solver)
+    name = check_solver(solver)
     if not (margin > 0.0 and math.isfinite(margin)):
         raise DesignError(f"margin must be positive and finite, got {margin!r}")
     if not (tol >= 0.0 and math.isfinite(tol)):
@@ -1664,7 +1666,7 @@ def design_dynamic_awc(vehicle: Vehicle | None = None, rates=(5.0, 25.0, 25.0, 2
     lam = np.asarray(rates, dtype=float)
     if lam.shape != (4,) or not np.all(np.isfinite(lam)) or np.any(lam <= 0):
         raise DesignError(f"rates: expected 4 positive numbers, got {rates!r}")
-    solver = _check_solver(solver)
+    solver = check_solver(solver)
     jx, jy, jz = vehicle.inertia_kg_m2
     b = np.array([-1.0 / vehicle.mass_kg, 1.0 / jx, 1.0 / jy, 1.0 / jz])  # level hover, c_phi c_theta = 1
     k = -lam / b

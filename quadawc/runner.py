@@ -18,8 +18,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .scenario import Scenario
-from .validate import integer
-from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, pack, run_kernel
+from .validate import LIMITS, integer, within
+from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, log_bytes, pack, run_kernel
 
 __all__ = ["simulate", "simulate_batch"]
 
@@ -27,6 +27,8 @@ __all__ = ["simulate", "simulate_batch"]
 def _fly(scenario: Scenario, log) -> Result:
     """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
     log_every, logging = _resolve_log(scenario, log)
+    within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
+           "log every k-th step (log=k, simulation.log_every) or log='summary'")
     args = pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
     data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
@@ -80,6 +82,8 @@ def simulate_batch(
     if not scenarios:
         return []
     _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
+    within("log", sum(log_bytes(s, log) for s in scenarios), LIMITS.log_bytes_per_batch,
+           f"bytes of time series for {len(scenarios)} flights", "log every k-th step or log='summary'")
     results: list[Result] = []
     threads = min(workers, len(scenarios))
     pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="quadawc") if threads > 1 else None

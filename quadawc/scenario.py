@@ -15,7 +15,7 @@ import numpy as np
 
 from .awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, box_limits
 from .sensor import Sensor
-from .validate import boolean, choice, integer, non_negative, positive, vector
+from .validate import LIMITS, boolean, choice, integer, non_negative, positive, vector, within
 from .strategies import STRATEGIES as _STRATEGIES
 from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -207,6 +207,12 @@ class Simulation:
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         for name in ("integration_substeps", "log_every"):
             object.__setattr__(self, name, integer(name, getattr(self, name), minimum=1))
+        within("integration_substeps", self.integration_substeps, LIMITS.substeps, "RK4 steps per control step",
+               "raise control_rate_hz instead")
+        steps = math.ceil(self.duration_s * self.control_rate_hz - 1e-9) * self.integration_substeps
+        within("duration_s", steps, LIMITS.integration_steps,
+               "integration steps (duration_s x control_rate_hz x integration_substeps)",
+               "shorten the flight or lower control_rate_hz or integration_substeps")
 
     @property
     def control_step_s(self) -> float:
@@ -319,6 +325,10 @@ class Scenario:
         # Rates must divide the control rate: checked here so that a bad scenario fails early.
         self.simulation.steps_per(self.sensor.rate_hz, "sensor.rate_hz")
         self.simulation.steps_per(self.guidance.rate_hz, "guidance.rate_hz")
+        for i, model in enumerate(self.wind):
+            if hasattr(model, "sample_count"):  # a sampled model tabulates the whole flight
+                within(f"wind[{i}]", model.sample_count(self.simulation.duration_s), LIMITS.wind_samples,
+                       "samples (simulation.duration_s x sample_rate_hz)", "lower sample_rate_hz or the duration")
 
     def awc_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(lower, upper) channel limits of the box deadzone, [T, tau1, tau2, tau3] (N, N m).

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import inline_jit, jit
-from .validate import integer, non_negative, number, positive
+from .validate import LIMITS, integer, non_negative, number, positive, within
 from .world import cast_rays, columns_may_meet, signed_distance
 
 __all__ = ["Sensor", "ray_directions", "scan", "normal_sample", "SCAN_WORK_ROWS"]
@@ -67,17 +67,27 @@ class Sensor:
             raise ValueError(f"azimuth_fov_deg: must be at most 360, got {self.azimuth_fov_deg!r}")
         object.__setattr__(self, "range_noise_std_m", non_negative("range_noise_std_m", self.range_noise_std_m))
         object.__setattr__(self, "seed", integer("seed", self.seed, minimum=0))
+        rays = (_grid_count(self.azimuth_fov_deg, self.azimuth_resolution_deg, self.azimuth_fov_deg >= 360)
+                * _grid_count(self.elevation_fov_deg, self.elevation_resolution_deg, False))
+        within("azimuth_resolution_deg, elevation_resolution_deg", rays, LIMITS.rays, "rays",
+               "coarsen the resolutions or narrow the fields of view")
 
     def directions(self) -> np.ndarray:
         """Unit ray directions in B, shape (n_rays, 3)."""
         return ray_directions(self)
 
 
-def _grid(fov: float, resolution: float, wraps: bool) -> np.ndarray:
+def _grid_count(fov: float, resolution: float, wraps: bool) -> float:
+    """Rays of one angle's grid (a float: a hostile resolution may ask for more than an int64 holds)."""
     if wraps:  # all round: no ray twice at +-180 deg
-        count = max(1, int(round(fov / resolution)))
+        return max(1.0, float(round(fov / resolution)))
+    return math.floor(fov / resolution + 1e-9) + 1.0
+
+
+def _grid(fov: float, resolution: float, wraps: bool) -> np.ndarray:
+    count = int(_grid_count(fov, resolution, wraps))
+    if wraps:
         return resolution * np.arange(count)
-    count = int(math.floor(fov / resolution + 1e-9)) + 1
     return -0.5 * (count - 1) * resolution + resolution * np.arange(count)
 
 

@@ -49,7 +49,7 @@ from .sensor import SCAN_WORK_ROWS, rays_per_azimuth, scan
 from .wind import encode_wind, tabulate_wind
 from .world import encode_world, world_clearance
 
-__all__ = ["Termination", "Result", "run_kernel", "COLUMNS", "METRICS", "pack"]
+__all__ = ["Termination", "Result", "run_kernel", "COLUMNS", "METRICS", "pack", "log_bytes"]
 
 
 class Termination(enum.IntEnum):
@@ -58,7 +58,7 @@ class Termination(enum.IntEnum):
     REACHED = 0  #: within the goal tolerance of the destination
     COLLIDED = 1  #: the vehicle's sphere touched a solid
     TIPPED_OVER = 2  #: |roll| or |pitch| reached 90 deg (Assumption 2.1 violated)
-    DIVERGED = 3  #: a state became non-finite
+    DIVERGED = 3  #: a state, or the distance to the destination or to an obstacle, became non-finite
     TIMED_OUT = 4  #: the simulated time reached the scenario's duration
 
     @property
@@ -421,7 +421,9 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         min_clearance = min(min_clearance, clearance)
         min_tilt_cosine = min(min_tilt_cosine, rotation[2, 2])  # cos(tilt) = c_phi c_theta
         # Terminations, checked on the state at this step's start.
-        finite = True
+        # Diverged: a non-finite state, or one so large that the distance or the clearance is
+        # not a number (then arrival and collision could never be decided).
+        finite = math.isfinite(distance) and not math.isnan(clearance)
         for i in range(STATE_SIZE):
             if not math.isfinite(state[i]):
                 finite = False
@@ -646,6 +648,15 @@ def pack(scenario: Scenario, log_every: int | None = None):
         _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
         family(STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].option),
     )
+
+
+def log_bytes(scenario: Scenario, log=None) -> int:
+    """Bytes of the time series a flight of ``scenario`` keeps with ``log`` (as :func:`quadawc.simulate` takes it)."""
+    every, logging = _resolve_log(scenario, log)
+    if not logging:
+        return 0
+    steps = math.ceil(scenario.simulation.duration_s * scenario.simulation.control_rate_hz - 1e-9)
+    return (steps // every + 2) * N_COLUMNS * 8
 
 
 def _log_rows(settings: SimulationParams, logging: bool) -> int:

@@ -14,9 +14,38 @@ from typing import Iterable
 
 import numpy as np
 
-__all__ = ["number", "positive", "non_negative", "integer", "boolean", "vector", "choice"]
+__all__ = ["number", "positive", "non_negative", "integer", "boolean", "vector", "choice", "LIMITS", "Limits",
+           "within"]
 
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
+
+
+class Limits:
+    """The sizes derived from input that quadawc refuses to exceed, checked before any work.
+
+    Each bounds an allocation or a run time that the input sets: a flight's integration
+    steps (at ~250 ns each, 1e8 steps is about half a minute of CPU), RK4 substeps per
+    control step (the wind table holds 256 control steps of them), the sensor's rays (the
+    scan's scratch holds 11 rows of them), a sampled wind model's samples, the bytes of
+    the time series a flight or a batch keeps, and the gust magnitudes of a compare sweep.
+    """
+
+    integration_steps = 10**8
+    substeps = 1000
+    rays = 100_000
+    wind_samples = 2 * 10**6
+    log_bytes_per_flight = 2 * 1024**3
+    log_bytes_per_batch = 4 * 1024**3
+    gust_points = 10_000
+
+
+LIMITS = Limits()
+
+
+def within(name: str, size: float, limit: float, what: str, fix: str, *, error: type[Exception] = ValueError) -> None:
+    """Refuse a derived ``size`` above ``limit``: "NAME: SIZE WHAT, more than the LIMIT allowed; FIX"."""
+    if not size <= limit:
+        raise error(f"{name}: {size:.3g} {what}, more than the {limit:.3g} allowed; {fix}")
 
 
 def _is_number(value) -> bool:

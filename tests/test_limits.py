@@ -1,0 +1,78 @@
+"""Sizes derived from input are bounded before any work (quadawc.validate.LIMITS), and huge states diverge."""
+
+import dataclasses
+
+import pytest
+
+from quadawc import ConstantWind, Sensor, Simulation, simulate, simulate_batch
+from quadawc.cli import main
+from quadawc.scenarios import paper
+from quadawc.simulator import N_COLUMNS, Termination, log_bytes
+from quadawc.validate import LIMITS
+from quadawc.wind import DrydenTurbulence
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"duration_s": 1e9}, "duration_s: 1e+12 integration steps"),
+    ({"control_rate_hz": 1e7}, "duration_s: 1.5e+08 integration steps"),
+    ({"integration_substeps": 10**6}, "integration_substeps: 1e+06 RK4 steps per control step"),
+])
+def test_a_flight_too_long_to_fly_is_refused_when_built(settings, message):
+    with pytest.raises(ValueError, match=message.replace("+", r"\+")):
+        Simulation(**settings)
+
+
+def test_a_sensor_or_a_turbulence_table_too_large_is_refused_when_built():
+    with pytest.raises(ValueError, match=r"4.68e\+09 rays, more than the 1e\+05 allowed"):
+        Sensor(azimuth_resolution_deg=1e-6)
+    assert LIMITS.rays >= 1170  # the paper's sensor is well inside
+    turbulence = DrydenTurbulence(altitude_m=3.0, wind_speed_20ft_m_s=5.0, sample_rate_hz=1e6)
+    with pytest.raises(ValueError, match=r"wind\[0\]: 6e\+07 samples"):
+        dataclasses.replace(paper(3, duration_s=60.0), wind=(turbulence,))
+
+
+def test_time_series_over_the_budget_are_refused_before_any_flight():
+    long = paper(3, duration_s=5e4)  # 5e7 control steps: a full log would take 32 GB (80 columns of 8 bytes)
+    assert log_bytes(long, "full") == (50_000_000 + 2) * N_COLUMNS * 8
+    with pytest.raises(ValueError, match="paper-case3: log: 3.2e\\+10 bytes of time series"):
+        simulate(long, log="full")
+    assert log_bytes(long, "summary") == 0
+    with pytest.raises(ValueError, match="log: .* bytes of time series for 300 flights"):
+        simulate_batch([paper(3, duration_s=60.0)] * 300, log="full")
+
+
+def test_a_state_too_large_for_its_distances_diverges():
+    # Before: the distance overflowed to inf or nan, so neither arrival nor collision could trigger,
+    # and the run timed out.
+    pushed = dataclasses.replace(paper(2, duration_s=2.0), wind=(ConstantWind(force_n=(1e300, 0.0, 0.0)),))
+    assert simulate(pushed).termination is Termination.DIVERGED
+    far = dataclasses.replace(paper(2, duration_s=2.0), start_m=(1e300, 0.0, 0.0))
+    result = simulate(far)
+    assert result.termination is Termination.DIVERGED and result.duration_s == 0.0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["compare", "--gust-step", "1e-9"], "gust_max_n / gust_step_n: 2e+10 gust magnitudes"),
+    (["compare", "--strategies", ""], "--strategies: expected comma-separated names, got an empty list"),
+    (["compare", "--strategies", "clip,nope"], "strategy: expected one of clip"),
+    (["paper", "--design", "--solver", "BOGUS"], "solver 'BOGUS' is not installed"),
+    (["paper", "--max-duration", "inf"], "--max-duration: must be a positive number of seconds"),
+])
+def test_bad_options_fail_in_one_line_before_any_flight(argv, message, tmp_path, capsys, monkeypatch):
+    import quadawc.runner
+
+    def no_flight(*args, **kwargs):
+        raise AssertionError("a flight started before the options were checked")
+
+    monkeypatch.setattr(quadawc.runner, "_fly", no_flight)
+    assert main(argv + ["--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1] and err[-1].startswith(f"quadawc {argv[0]}: error:")
+
+
+def test_an_output_that_is_a_file_or_empty_is_refused(tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("x")
+    for out in (str(target), ""):
+        assert main(["paper", "--out", out]) == 2
+        assert "--out:" in capsys.readouterr().err
