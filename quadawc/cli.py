@@ -308,8 +308,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    import warnings
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    # A warning is one line on standard error, like an error, never a source line of quadawc's.
+    show = warnings.showwarning
+    warnings.showwarning = lambda message, category, *rest, **kw: print(
+        f"quadawc {args.command}: warning: {message}", file=sys.stderr, flush=True)
     try:
         return args.func(args)
     except ValueError as error:  # ConfigError, DesignError and validation errors are ValueErrors
@@ -321,6 +327,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"quadawc {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = show
 
 
 if __name__ == "__main__":  # pragma: no cover

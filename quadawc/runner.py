@@ -12,6 +12,7 @@ alone. Each flight's arrays are its own, so no reference count is shared between
 from __future__ import annotations
 
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Sequence
 
@@ -19,9 +20,13 @@ import numpy as np
 
 from .scenario import Scenario
 from .validate import LIMITS, integer, within
-from .simulator import M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, log_bytes, pack, run_kernel
+from .simulator import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, log_bytes, pack, run_kernel
 
-__all__ = ["simulate", "simulate_batch"]
+__all__ = ["simulate", "simulate_batch", "AwcResidualWarning"]
+
+
+class AwcResidualWarning(RuntimeWarning):
+    """A flight whose exact AWC loop was not solved to :attr:`quadawc.validate.Limits.awc_residual_n`."""
 
 
 def _fly(scenario: Scenario, log) -> Result:
@@ -39,6 +44,11 @@ def _fly(scenario: Scenario, log) -> Result:
     run_kernel(*args, data, metrics)
     if first:
         warmup.after_first_run(args[-1])
+    if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
+            and not metrics[M_RESIDUAL] <= LIMITS.awc_residual_n):
+        warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {metrics[M_RESIDUAL]:.3g} N only "
+                      f"(more than {LIMITS.awc_residual_n:g} N): the run's AWC terms are not the loop's solution",
+                      AwcResidualWarning, stacklevel=3)
     rows = int(metrics[M_ROWS])
     # A flight that ended early keeps only the rows it wrote, not the room for its duration.
     data = data[:rows].copy() if rows < data.shape[0] else data

@@ -129,6 +129,9 @@ class Gains:
         for name in ("k_w", "k_u", "k_v", "derivative_time_constant_s"):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         object.__setattr__(self, "k_A", non_negative("k_A", self.k_A))
+        for name, values in (("k_A", (self.k_A,)), ("k_a", k_a)):
+            within(name, max(values), LIMITS.awc_gain, "(largest AWC gain)",
+                   "larger gains make the AWC's algebraic loop ill-conditioned (see quadawc.validate.Limits)")
 
 
 @dataclass(frozen=True)

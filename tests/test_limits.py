@@ -76,3 +76,37 @@ def test_an_output_that_is_a_file_or_empty_is_refused(tmp_path, capsys):
     for out in (str(target), ""):
         assert main(["paper", "--out", out]) == 2
         assert "--out:" in capsys.readouterr().err
+
+
+def test_awc_gains_that_make_the_loop_ill_conditioned_are_refused():
+    from quadawc import Gains
+
+    assert Gains(k_A=1000.0, k_a=1000.0).k_A == 1000.0
+    with pytest.raises(ValueError, match=r"k_a: 5e\+03 \(largest AWC gain\), more than the 1e\+03 allowed"):
+        Gains(k_a=(1.0, 5000.0, 1.0))
+    with pytest.raises(ValueError, match=r"k_A: 1e\+06 \(largest AWC gain\)"):
+        Gains(k_A=1e6)
+
+
+def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_path, capsys):
+    from quadawc.runner import AwcResidualWarning
+
+    # The paper's propeller reading solves its loop to ~7e-14 N; a tolerance below that must be reported.
+    monkeypatch.setattr(LIMITS, "awc_residual_n", 1e-15)
+    propeller = dataclasses.replace(paper(3, duration_s=0.5), awc_deadzone="propeller")
+    with pytest.warns(AwcResidualWarning, match="paper-case3: the AWC's algebraic loop was solved to .* N only"):
+        simulate(propeller)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the open loop does not solve the loop on purpose: no warning
+        simulate(dataclasses.replace(propeller, awc_loop="open"))
+    from pathlib import Path
+
+    example = (Path(__file__).resolve().parents[1] / "examples" / "paper.toml").read_text()
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(example.replace('awc_deadzone = "box"', 'awc_deadzone = "propeller"')
+                        .replace("duration_s = 15.0", "duration_s = 0.5"))
+    assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(lines) == 1 and lines[0].startswith("quadawc run: warning: paper-case3: the AWC's algebraic loop")
