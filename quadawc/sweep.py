@@ -43,6 +43,7 @@ from . import __version__
 from .config import ConfigError, load_scenario, read_toml, scenario_from_dict
 from .scenario import Scenario, paper_case
 from .simulator import COLUMNS, METRICS, Termination
+from .validate import LIMITS
 from .worlds import GENERATORS, WorldError
 
 __all__ = [
@@ -455,8 +456,8 @@ def _grid_values(table: dict, where: str, source: str) -> tuple:
     for key in ("start", "stop"):
         if key not in table:
             raise _fail(source, where, "needs values = [...], start/stop with num or step, or a distribution")
-        if not _is_number(table[key]):
-            raise _fail(source, f"{where}.{key}", f"expected a number, got {table[key]!r}")
+        if not _is_number(table[key]) or not math.isfinite(table[key]):
+            raise _fail(source, f"{where}.{key}", f"expected a finite number, got {table[key]!r}")
     start, stop = table["start"], table["stop"]
     if ("num" in table) == ("step" in table):
         raise _fail(source, where, "a grid needs exactly one of num and step")
@@ -464,17 +465,22 @@ def _grid_values(table: dict, where: str, source: str) -> tuple:
         num = table["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise _fail(source, f"{where}.num", f"expected an integer >= 1, got {num!r}")
+        if num > LIMITS.campaign_runs:
+            raise _fail(source, f"{where}.num", f"{num} values, more than the {LIMITS.campaign_runs} runs a campaign "
+                                                "may have")
         if num == 1:
             return (start,)
         if all(isinstance(v, int) for v in (start, stop)) and (stop - start) % (num - 1) == 0:
             return tuple(start + k * (stop - start) // (num - 1) for k in range(num))
         return tuple(float(v) for v in np.linspace(float(start), float(stop), num))
     step = table["step"]
-    if not _is_number(step) or step == 0 or (stop - start) * step < 0:
-        raise _fail(source, f"{where}.step", f"expected a non-zero number towards stop, got {step!r}")
-    count = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if count > 10_000_000:
-        raise _fail(source, f"{where}.step", f"gives {count} values")
+    if not _is_number(step) or not math.isfinite(step) or step == 0 or (stop - start) * step < 0:
+        raise _fail(source, f"{where}.step", f"expected a finite non-zero number towards stop, got {step!r}")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count > LIMITS.campaign_runs:
+        raise _fail(source, f"{where}.step", f"gives {count:.3g} values, more than the {LIMITS.campaign_runs} runs a "
+                                             "campaign may have")
+    count = int(count)
     if all(isinstance(v, int) for v in (start, stop, step)):
         return tuple(start + k * step for k in range(count))
     return tuple(round(start + k * step, 12) for k in range(count))
@@ -727,6 +733,9 @@ def spec_from_dict(data: dict, source: str = "<sweep>", base_dir: str | Path = "
     repeats = data.get("repeats", 1)
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise _fail(source, "repeats", f"expected an integer >= 1, got {repeats!r}")
+    if repeats > LIMITS.campaign_runs:
+        raise _fail(source, "repeats", f"{repeats} replicates, more than the {LIMITS.campaign_runs} runs a campaign may "
+                                       "have")
     random_per = data.get("random_per", "replicate")
     if random_per not in ("replicate", "run"):
         raise _fail(source, "random_per", f"expected 'replicate' or 'run', got {random_per!r}")
@@ -759,6 +768,10 @@ def spec_from_dict(data: dict, source: str = "<sweep>", base_dir: str | Path = "
     if not isinstance(axes_data, list):
         raise _fail(source, "axis", "expected an array of tables ([[axis]])")
     axes = tuple(_parse_axis(i, table, source, base, world, seed) for i, table in enumerate(axes_data))
+    runs = math.prod(len(a.values) for a in axes if a.kind == "grid") * repeats
+    if runs > LIMITS.campaign_runs:
+        raise _fail(source, "axis", f"{runs:.3g} runs (the grid axes' lengths x repeats), more than the "
+                                    f"{LIMITS.campaign_runs} a campaign may have; split it into several campaigns")
     _check_overlaps([(_parse_path(f), a.where) for a in axes for f in a.fields], source)
     timeseries = _parse_timeseries(data["timeseries"], source) if "timeseries" in data else None
     spec = SweepSpec(source=source, name=name, base=base, axes=axes, seed=seed, repeats=repeats,

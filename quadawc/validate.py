@@ -27,7 +27,8 @@ class Limits:
     steps (at ~250 ns each, 1e8 steps is about half a minute of CPU), RK4 substeps per
     control step (the wind table holds 256 control steps of them), the sensor's rays (the
     scan's scratch holds 11 rows of them), a sampled wind model's samples, the bytes of
-    the time series a flight or a batch keeps, the gust magnitudes of a compare sweep, and
+    the time series a flight or a batch keeps, the gust magnitudes of a compare sweep, the runs
+    of a campaign and the values of one of its grid axes, and
     the AWC's gains (the exact loop's rounding grows with them: its residual on the paper's
     mission is 8e-10 N at K_a = 100, 1e-7 N at 1000, 3e-5 N at 1e4 and 0.5 N at 1e6).
     """
@@ -39,6 +40,7 @@ class Limits:
     log_bytes_per_flight = 2 * 1024**3
     log_bytes_per_batch = 4 * 1024**3
     gust_points = 10_000
+    campaign_runs = 10**6  # a sweep's runs (each expanded run holds its scenario in memory)
     awc_gain = 1000.0  # K_A, K_a above it: the exact loop's rounding residual exceeds 1e-7 N (paper's mission)
     awc_residual_n = 1e-6  # the exact loop's residual (N, N m) above which a flight warns that it was not solved
 

@@ -110,3 +110,23 @@ def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_pa
     assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 0
     lines = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
     assert len(lines) == 1 and lines[0].startswith("quadawc run: warning: paper-case3: the AWC's algebraic loop")
+
+
+@pytest.mark.parametrize("text, message", [
+    ('repeats = 1000000000\n', "repeats: 1000000000 replicates, more than the 1000000 runs"),
+    ('repeats = 1000\n[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nnum = 1000\n'
+     '[[axis]]\nfield = "vehicle.mass_kg"\nstart = 0.9\nstop = 1.1\nnum = 1000\n', "axis: 1e+09 runs"),
+    ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nnum = 1000000000\n',
+     "axis[0] (wind[0].magnitude_n).num: 1000000000 values"),
+    ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = inf\nstep = 1.0\n',
+     "axis[0] (wind[0].magnitude_n).stop: expected a finite number, got inf"),
+    ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nstep = 1e-300\n',
+     "axis[0] (wind[0].magnitude_n).step: gives 4e+300 values"),
+])
+def test_a_campaign_too_large_is_refused_before_any_scenario_is_built(text, message, tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('base = "paper"\n' + text)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out" / "runs").exists()
