@@ -203,10 +203,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import SweepInterrupted, arrival_table, run_sweep
 
-    executor = "dask" if args.dask else "local"
+    executor = "dask" if args.dask is not None else "local"
     try:
         summary = run_sweep(args.spec, args.out, executor=executor, dask_address=args.dask,
-                            batch_size=args.batch_size, workers=args.workers, progress=not args.quiet)
+                            batch_size=args.batch_size, workers=args.workers, progress=not args.quiet,
+                            dask_timeout_s=args.dask_timeout)
     except SweepInterrupted as stopped:
         print(f"quadawc sweep: {stopped.summary.message()}", file=sys.stderr, flush=True)
         return 130
@@ -236,6 +237,8 @@ def _add_campaign_commands(subparsers) -> None:
     p.add_argument("--out", required=True, help="results folder (campaign.json, spec.toml, runs/*.parquet)")
     p.add_argument("--dask", metavar="ADDRESS|local", default=None,
                    help="run on a Dask scheduler at ADDRESS, or on a LocalCluster started here with 'local'")
+    p.add_argument("--dask-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds a scheduler given by --dask has to answer (default 5)")
     p.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, metavar="N",
                    help=f"runs per batch, task and Parquet part (default {DEFAULT_BATCH_SIZE})")
     p.add_argument("--workers", type=int, default=None, metavar="N",

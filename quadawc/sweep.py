@@ -43,7 +43,7 @@ from . import __version__
 from .config import ConfigError, load_scenario, read_toml, scenario_from_dict
 from .scenario import Scenario, paper_case
 from .simulator import COLUMNS, METRICS, Termination
-from .validate import LIMITS
+from .validate import LIMITS, integer, number
 from .worlds import GENERATORS, WorldError
 
 __all__ = [
@@ -1294,7 +1294,47 @@ def _items(batch: Sequence[RunSpec], spec: SweepSpec) -> tuple[list, list]:
     return [r.scenario for r in batch], [log if r.timeseries else None for r in batch]
 
 
-def _open_dask(address: str | None, workers: int | None):
+def _probe_scheduler(address: str, timeout_s: float) -> None:
+    """Check that a ``tcp://`` address answers as a Dask scheduler within ``timeout_s``, before Dask connects.
+
+    A Dask listener writes its handshake as soon as a connection is accepted, a frame led by
+    its length as 8 little-endian bytes. A peer that accepts and stays silent would make
+    Dask wait for good, and one that speaks another protocol first (an SSH banner, an HTTP
+    reply) would be read as a length of exabytes: both are refused here, in one line.
+    """
+    import socket
+    import struct
+    from urllib.parse import urlsplit
+
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return  # TLS and other transports do not speak first: left to Dask's own timeout
+    parts = urlsplit("//" + rest)
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if not host or port is None:
+        raise SweepError(f"--dask {address}: expected HOST:PORT, tcp://HOST:PORT or 'local'")
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as connection:
+            connection.settimeout(timeout_s)
+            header = b""
+            while len(header) < 8:
+                chunk = connection.recv(8 - len(header))
+                if not chunk:
+                    raise SweepError(f"--dask {address}: the peer closed the connection without a Dask handshake")
+                header += chunk
+    except socket.timeout:
+        raise SweepError(f"--dask {address}: no Dask scheduler answered within {timeout_s:g} s") from None
+    except OSError as error:
+        raise SweepError(f"--dask {address}: cannot connect: {error.strerror or error}") from None
+    (length,) = struct.unpack("<Q", header)
+    if not 0 < length <= 2**20:
+        raise SweepError(f"--dask {address}: not a Dask scheduler (it sent {header!r})")
+
+
+def _open_dask(address: str | None, workers: int | None, timeout_s: float = 5.0):
     try:
         from distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover
@@ -1315,10 +1355,11 @@ def _open_dask(address: str | None, workers: int | None):
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
         return Client(cluster), cluster
+    _probe_scheduler(address, timeout_s)
     try:
-        return Client(address, timeout=30), None
-    except (OSError, TimeoutError) as error:
-        raise SweepError(f"--dask {address}: cannot connect to the scheduler: {error}") from None
+        return Client(address, timeout=timeout_s), None
+    except Exception as error:  # noqa: BLE001 -- whatever the client raises becomes one line
+        raise SweepError(f"--dask {address}: cannot connect to the scheduler: {type(error).__name__}: {error}") from None
 
 
 def _prepare_out(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> None:
@@ -1386,6 +1427,7 @@ def run_sweep(
     batch_size: int = DEFAULT_BATCH_SIZE,
     workers: int | None = None,
     progress: bool | Callable[[int, int], None] = True,
+    dask_timeout_s: float = 5.0,
 ) -> SweepSummary:
     """Fly a campaign into the results folder ``out``, skipping the runs already there.
 
@@ -1401,6 +1443,9 @@ def run_sweep(
     dask_address : str, optional
         Scheduler address for "dask" (``tcp://host:8786``); None or "local" starts a
         ``LocalCluster`` on 127.0.0.1 with one single-threaded worker process per core.
+    dask_timeout_s : float
+        How long a scheduler at ``dask_address`` has to answer (s): a peer that is silent,
+        speaks another protocol or refuses is reported in one line within it.
     batch_size : int
         Runs per batch (one kernel call, one task, one Parquet part).
     workers : int, optional
@@ -1424,6 +1469,11 @@ def run_sweep(
     start_time = time.perf_counter()
     if executor not in ("local", "dask"):
         raise SweepError(f"executor: expected 'local' or 'dask', got {executor!r}")
+    if workers is not None:
+        integer("workers", workers, minimum=1, error=SweepError)
+    number("dask_timeout_s", dask_timeout_s, minimum=0.0, strict=True, error=SweepError)
+    if executor == "dask" and dask_address is not None and not str(dask_address).strip():
+        raise SweepError("--dask: expected a scheduler address or 'local', got an empty string")
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
         raise SweepError(f"batch_size: expected an integer >= 1, got {batch_size!r}")
     if not isinstance(spec, SweepSpec):
@@ -1437,7 +1487,7 @@ def run_sweep(
 
     client = cluster = None
     if executor == "dask":
-        client, cluster = _open_dask(dask_address, workers)
+        client, cluster = _open_dask(dask_address, workers, dask_timeout_s)
     label = "this machine" if executor == "local" else (
         f"a Dask LocalCluster ({len(client.scheduler_info()['workers'])} workers)" if cluster is not None
         else f"Dask at {dask_address}")
