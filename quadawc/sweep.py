@@ -922,10 +922,18 @@ def _build_run(spec, base, run_id, replicate, draw_index, assigned, paths, base_
     return RunSpec(run_id, _run_key(scenario), replicate, parameters, scenario, timeseries)
 
 
-def _fingerprint(runs: Sequence[RunSpec]) -> str:
+def _fingerprint(runs: Sequence[RunSpec], spec: SweepSpec) -> str:
+    """A hash of everything that shapes a row or a file: each run's scenario, parameters (names,
+    model axes, columns) and time-series choice, the axes' labels and names, the time-series
+    settings. A resumed sweep must match it (the campaign's name may change: it is the
+    spec file's name unless the spec gives one)."""
     digest = hashlib.blake2b(digest_size=16)
+    digest.update(f"campaign 2;{spec.timeseries!r};".encode())
+    for axis in spec.axes:
+        digest.update(f"{axis.fields!r}:{axis.label!r}:{axis.kind}:{axis.names!r}:{axis.relative};".encode())
     for run in runs:
-        digest.update(f"{run.run_id}:{run.key}:{int(run.timeseries)};".encode())
+        parameters = sorted((name, repr(value)) for name, value in run.parameters.items())
+        digest.update(f"{run.run_id}:{run.key}:{int(run.timeseries)}:{parameters!r};".encode())
     return digest.hexdigest()
 
 
@@ -1480,7 +1488,7 @@ def run_sweep(
         spec = load_spec(spec)
     out = Path(out)
     runs = expand(spec)  # every scenario is built and checked before anything is written
-    fingerprint = _fingerprint(runs)
+    fingerprint = _fingerprint(runs, spec)
     _check_out(out)
     if (out / "campaign.json").exists() and read_campaign(out).get("fingerprint") != fingerprint:
         _prepare_out(out, spec, runs, fingerprint)  # raises, naming the campaign found

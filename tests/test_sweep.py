@@ -567,3 +567,20 @@ def test_forest_spacing_rooms_doors_and_errors():
         forest((0, 0, 0), (1, 0, 0), 0, count=-1)
     with pytest.raises(WorldError, match="could not place"):
         forest((0, 0, 0), (0.1, 0, 0), 0, count=3, area_m=((-0.1, 0.2), (-0.1, 0.1)), max_tries=50)
+
+
+@pytest.mark.parametrize("change", [
+    ('values = [1.0, 2.0]\n', 'values = [1.0, 2.0]\nnames = ["one", "two"]\n'),  # names added
+    ('field = "gains.k_A"\n', 'field = "gains.k_A"\nlabel = "thrust AWC gain"\n'),  # a label
+    ('[timeseries]\nevery = 2\nlog_every = 50\n', '[timeseries]\nevery = 2\nlog_every = 25\n'),  # time-series rate
+    ('[timeseries]\nevery = 2\nlog_every = 50\n', '[timeseries]\nevery = 2\nlog_every = 50\ncolumns = ["x", "y"]\n'),
+])
+def test_resuming_with_any_change_that_shapes_a_row_or_a_file_is_refused(tmp_path, change):
+    text = SHORT + '[[axis]]\nfield = "gains.k_A"\nvalues = [1.0, 2.0]\n[timeseries]\nevery = 2\nlog_every = 50\n'
+    out = tmp_path / "out"
+    run_sweep(write_spec(tmp_path, text), out, progress=False)
+    run_sweep(write_spec(tmp_path, text), out, progress=False)  # the same spec resumes (nothing left to fly)
+    old, new = change
+    assert old in text
+    with pytest.raises(SweepError, match="different campaign"):
+        run_sweep(write_spec(tmp_path, text.replace(old, new)), out, progress=False)
