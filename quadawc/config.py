@@ -34,6 +34,10 @@ from .world import Box, Cylinder, Sphere
 __all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict"]
 
 
+#: The largest scenario or sweep file read (bytes).
+MAX_FILE_BYTES = 16 * 1024**2
+
+
 class ConfigError(ValueError):
     """A scenario file that cannot be used; the message names the file and the field."""
 
@@ -126,7 +130,7 @@ def _build_list(items: Any, kinds: dict[str, type], where: str, extra=None) -> t
         if not isinstance(item, dict):
             raise ConfigError(f"{here}: expected a table, got {_type_name(item)} {item!r}")
         kind = item.get("type")
-        if kind not in kinds:
+        if not isinstance(kind, str) or kind not in kinds:
             raise ConfigError(f"{here}.type: expected one of {', '.join(map(repr, kinds))}, got {kind!r}")
         table = dict(item)
         if extra is not None:
@@ -206,7 +210,13 @@ def read_toml(path: str | Path, error: type[ValueError] = ConfigError) -> tuple[
     """Parsed TOML and its text; a missing, unreadable or invalid file raises ``error`` naming it."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if path.exists() and not path.is_dir() and not path.is_file():  # /dev/zero, a FIFO: never read them whole
+            raise error(f"{path}: not a regular file, expected a TOML file")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise error(f"{path}: larger than {MAX_FILE_BYTES // 1024**2} MiB, not a scenario or sweep file")
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -217,6 +227,8 @@ def read_toml(path: str | Path, error: type[ValueError] = ConfigError) -> tuple[
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as problem:
         raise error(f"{path}: invalid TOML: {problem}") from None
+    except RecursionError:
+        raise error(f"{path}: invalid TOML: arrays or tables nested too deeply") from None
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -212,7 +212,7 @@ class Simulation:
             object.__setattr__(self, name, integer(name, getattr(self, name), minimum=1))
         within("integration_substeps", self.integration_substeps, LIMITS.substeps, "RK4 steps per control step",
                "raise control_rate_hz instead")
-        steps = math.ceil(self.duration_s * self.control_rate_hz - 1e-9) * self.integration_substeps
+        steps = self.duration_s * self.control_rate_hz * self.integration_substeps  # a float: 1e308 s may not overflow
         within("duration_s", steps, LIMITS.integration_steps,
                "integration steps (duration_s x control_rate_hz x integration_substeps)",
                "shorten the flight or lower control_rate_hz or integration_substeps")
@@ -225,6 +225,8 @@ class Simulation:
     def steps_per(self, rate_hz: float, name: str) -> int:
         """Control steps per period of a task that runs at ``rate_hz``; it must divide evenly."""
         ratio = self.control_rate_hz / rate_hz
+        if not ratio <= 2**53:  # an update interval no step counter can hold
+            raise ValueError(f"{name}: {rate_hz} Hz is too slow: one update every {ratio:.3g} control steps")
         steps = int(round(ratio))
         if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
             raise ValueError(

@@ -96,6 +96,10 @@ class Vehicle:
                 if not (isinstance(value, (int, float)) and not isinstance(value, bool)):
                     raise ValueError(f"{field.name}: expected a number, got {value!r}")
                 object.__setattr__(self, field.name, positive(field.name, value))
+        w_max = self.max_propeller_speed_rad_s
+        if not math.isfinite(4.0 * self.thrust_coefficient * w_max * w_max):  # w_max ** 2 would raise instead
+            raise ValueError(f"max_propeller_speed_rad_s: {self.max_propeller_speed_rad_s!r} rad/s gives a thrust that "
+                             "is not a finite number")
 
     # ----------------------------------------------------------------- derived
     @property
