@@ -241,6 +241,9 @@ def load_scenario(path: str | Path) -> Scenario:
         type or out of range; the message names the file and the field.
     """
     data, _ = read_toml(path)
+    if not data:
+        raise ConfigError(f"{path}: no keys: a scenario file says at least what it changes of the defaults "
+                          "(examples/paper.toml shows every key)")
     return scenario_from_dict(data, str(path))
 
 

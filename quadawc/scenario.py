@@ -296,6 +296,9 @@ class Scenario:
     simulation: Simulation = field(default_factory=Simulation)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not 0 < len(self.name) <= 200 or not self.name.isprintable():
+            raise ValueError(f"name: expected 1 to 200 printable characters, got {str(self.name)[:60]!r}"
+                             + ("..." if len(str(self.name)) > 60 else ""))
         object.__setattr__(self, "start_m", vector("start_m", self.start_m, 3))
         object.__setattr__(self, "destination_m", vector("destination_m", self.destination_m, 3))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))

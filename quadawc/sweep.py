@@ -220,7 +220,11 @@ def _rebuild(obj: Any, changes: list[tuple[tuple, Any]], prefix: tuple = ()) -> 
     """``obj`` with every ``(segments, value)`` of ``changes`` applied, each level rebuilt once."""
     for segments, value in changes:
         if not segments:
-            return _coerce(_models(prefix, _plain(value)), obj)
+            new = _coerce(_models(prefix, _plain(value)), obj)
+            if dataclasses.is_dataclass(obj) and not dataclasses.is_dataclass(new):  # a model may replace a model
+                raise _FieldError(_format_path(prefix), f"is a table of {type(obj).__name__} fields; set its fields "
+                                                        f"(e.g. '{_format_path(prefix)}.<field>'), got {value!r}")
+            return new
     groups: dict = {}
     for segments, value in changes:
         groups.setdefault(segments[0], []).append((segments[1:], value))
@@ -507,6 +511,10 @@ def _check_distribution(name: str, params: dict, where: str, source: str, n_fiel
         low, high = numbers("low"), numbers("high")
         if np.any(low > high):
             raise _fail(source, f"{where}.high", f"must be >= low, got low={params['low']!r}, high={params['high']!r}")
+        with np.errstate(over="ignore"):
+            if not np.all(np.isfinite(high - low)):
+                raise _fail(source, f"{where}.high", f"high - low must be a finite number, got low={params['low']!r}, "
+                                                     f"high={params['high']!r}")
     elif name == "normal":
         numbers("mean")
         if np.any(numbers("std") < 0):

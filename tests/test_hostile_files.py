@@ -17,6 +17,9 @@ CASES = {
     "an infinite sensor range": ("[sensor]\nrange_m = inf\n", "sensor.range_m: must be a positive number, got inf"),
     "an infinite thrust AWC gain": ("[gains]\nk_A = inf\n", "gains.k_A: must be a number >= 0, got inf"),
     "a NaN mass": ("[vehicle]\nmass_kg = nan\n", "vehicle.mass_kg: must be a positive number, got nan"),
+    "an empty file": ("", "no keys: a scenario file says at least what it changes"),
+    "a name of a million characters": ('name = "' + "x" * 1_000_000 + '"\n', "name: expected 1 to 200 printable characters"),
+    "a name with a newline": ('name = "a\\nb"\n', "name: expected 1 to 200 printable characters"),
 }
 
 
@@ -38,3 +41,16 @@ def test_a_device_or_a_huge_file_is_not_read_whole(tmp_path, capsys):
     huge.write_text("# " + "x" * (17 * 1024**2) + "\n")
     assert main(["run", str(huge), "--out", str(tmp_path / "out")]) == 2
     assert "larger than 16 MiB" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[set]\nvehicle = "heavy"\n', "set.vehicle: is a table of Vehicle fields"),
+    ('[[axis]]\nfield = "vehicle.mass_kg"\ndistribution = "uniform"\nlow = -1e308\nhigh = 1e308\n',
+     "high - low must be a finite number"),
+])
+def test_a_hostile_sweep_spec_ends_in_one_line(text, message, tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('base = "paper"\n' + text)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
