@@ -5,10 +5,9 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from quadawc.plots import plot_top_view
-from quadawc.reproduce import CASES, run_cases
+from quadawc.reproduce import CASES, LABELS, run_cases
 from quadawc.scenarios import PAPER_LAYOUTS
 
-LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
 layouts = list(PAPER_LAYOUTS)
 fig = Figure(figsize=(4 * len(layouts), 4))
 axes = fig.subplots(1, len(layouts))

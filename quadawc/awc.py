@@ -46,8 +46,8 @@ from ._jit import inline_jit, jit
 from .saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
-           "rows4", "box_limits", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES", "LOOPS",
-           "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP"]
+           "rows4", "box_limits", "vehicle_box", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES",
+           "LOOPS", "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP"]
 
 #: The AWC's deadzone models (a scenario's ``awc_deadzone``), as the kernel's codes.
 PROPELLER_DEADZONE, BOX_DEADZONE = 0, 1
@@ -307,6 +307,16 @@ def box_limits(lower, upper, vehicle):
     return box_lower, box_upper
 
 
+def vehicle_box(vehicle) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """:func:`box_limits` of the propellers' whole range [0, w_max^2] for a :class:`quadawc.Vehicle` (N, N m).
+
+    Runs the compiled function's plain-Python body: one formula, nothing to compile.
+    """
+    params = vehicle.params()
+    lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (params.max_squared_speed,) * 4, params)
+    return tuple(float(v) for v in lower), tuple(float(v) for v in upper)
+
+
 @jit
 def box_deadzone(v, box_lower, box_upper):
     """Dz_box(v) = v - sat_box(v), eq. (2) per channel on the box limits; 4-tuples (N, N m)."""
@@ -364,13 +374,12 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
     region : 4-tuple of int
         The exact propeller loop's region (``guess`` otherwise), the next step's guess.
     """
+    if deadzone_model == PROPELLER_DEADZONE and loop == EXACT_LOOP:
+        return solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess)
+    v = nominal  # what the deadzone sees: u_nom (open loop), or u_nom + u_A of the last step (delayed)
+    if loop == DELAYED_LOOP:
+        v = (nominal[0] + previous[0], nominal[1] + previous[1], nominal[2] + previous[2], nominal[3] + previous[3])
     if deadzone_model == PROPELLER_DEADZONE:
-        if loop == EXACT_LOOP:
-            return solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess)
-        v = nominal
-        if loop == DELAYED_LOOP:
-            v = (nominal[0] + previous[0], nominal[1] + previous[1], nominal[2] + previous[2],
-                 nominal[3] + previous[3])
         d = propeller_deadzone(v, vehicle, lower, upper)
         awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
         return awc_residual(nominal, awc, gains, vehicle, lower, upper), awc, guess
@@ -378,17 +387,12 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
         box_lower, box_upper = box_limits(lower, upper, vehicle)
     # The box: each channel alone. Exact: v + K_i dz_i(v) = u_nom,i has the unique solution
     # with dz_i(v) = dz_i(u_nom,i) / (1 + K_i), so u_A = -K (I + K)^-1 Dz_box(u_nom).
-    if loop == DELAYED_LOOP:
-        d = box_deadzone((nominal[0] + previous[0], nominal[1] + previous[1], nominal[2] + previous[2],
-                          nominal[3] + previous[3]), box_lower, box_upper)
-        awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
-    else:
-        d = box_deadzone(nominal, box_lower, box_upper)
-        if loop == EXACT_LOOP:
-            awc = (-gains[0] / (1.0 + gains[0]) * d[0], -gains[1] / (1.0 + gains[1]) * d[1],
-                   -gains[2] / (1.0 + gains[2]) * d[2], -gains[3] / (1.0 + gains[3]) * d[3])
-        else:
-            awc = (-gains[0] * d[0], -gains[1] * d[1], -gains[2] * d[2], -gains[3] * d[3])
+    k = gains
+    if loop == EXACT_LOOP:
+        k = (gains[0] / (1.0 + gains[0]), gains[1] / (1.0 + gains[1]), gains[2] / (1.0 + gains[2]),
+             gains[3] / (1.0 + gains[3]))
+    d = box_deadzone(v, box_lower, box_upper)
+    awc = (-k[0] * d[0], -k[1] * d[1], -k[2] * d[2], -k[3] * d[3])
     r = box_deadzone((nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3]),
                      box_lower, box_upper)
     residual = max(abs(awc[0] + gains[0] * r[0]), abs(awc[1] + gains[1] * r[1]), abs(awc[2] + gains[2] * r[2]),

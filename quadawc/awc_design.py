@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .awc import box_limits, loop_matrix
+from .awc import loop_matrix, vehicle_box
 from .vehicle import Vehicle
 
 __all__ = ["AwcGainDesign", "command_set", "propeller_loop_exact", "box_loop_exact", "delivered_wrench",
@@ -61,21 +61,24 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
 
 
 def _box(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) channel limits of the box reading for [0, w_max^2] (N, N m), :func:`quadawc.awc.box_limits`."""
-    w2 = vehicle.max_propeller_speed_rad_s ** 2
-    lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (w2,) * 4, vehicle.params())
+    """(lower, upper) channel limits of the box reading for [0, w_max^2] (N, N m), :func:`quadawc.awc.vehicle_box`."""
+    lower, upper = vehicle_box(vehicle)
     return np.array(lower), np.array(upper)
+
+
+def _clip_and_mix(vehicle: Vehicle, squared: np.ndarray) -> np.ndarray:
+    """The wrench of squared speeds clipped to [0, w_max^2], eqs. (63)-(64) row by row (n, 4)."""
+    return np.clip(squared, 0.0, vehicle.max_propeller_speed_rad_s ** 2) @ vehicle.mixer.T
 
 
 def command_set(vehicle: Vehicle, *, thrusts: int = 12, directions: int = 40,
                 fractions=(0.1, 0.25, 0.5, 0.75, 1.0)) -> np.ndarray:
     """The saturating nominal commands S, shape (n, 4) (N, N m); see the module."""
     _, upper = _box(vehicle)
-    hover = vehicle.mass_kg * vehicle.gravity_m_s2
-    thrust = np.linspace(hover, 2.0 * upper[0], thrusts)
+    thrust = np.linspace(vehicle.hover_thrust_n, 2.0 * upper[0], thrusts)
     torque = np.concatenate([f * _fibonacci_sphere(directions) for f in fractions]) * upper[1:]
     commands = np.column_stack([np.repeat(thrust, len(torque)), np.tile(torque, (len(thrust), 1))])
-    q = commands @ np.linalg.inv(vehicle.mixer).T
+    q = commands @ vehicle.inverse_mixer.T
     w2 = vehicle.max_propeller_speed_rad_s ** 2
     return commands[np.any((q < 0.0) | (q > w2), axis=1)]
 
@@ -95,7 +98,7 @@ def propeller_loop_exact(vehicle: Vehicle, commands: np.ndarray, k_A: float, k_a
     """
     w2 = vehicle.max_propeller_speed_rad_s ** 2
     g = _loop_matrix(k_A, k_a)
-    q_nom = np.asarray(commands, dtype=float) @ np.linalg.inv(vehicle.mixer).T
+    q_nom = np.asarray(commands, dtype=float) @ vehicle.inverse_mixer.T
     out = np.full_like(q_nom, np.nan)
     tol = 1e-9 * w2
     for region in _REGIONS:
@@ -117,7 +120,7 @@ def box_loop_exact(vehicle: Vehicle, commands: np.ndarray, k_A: float, k_a: floa
     commands = np.asarray(commands, dtype=float)
     k = np.array([k_A, k_a, k_a, k_a])
     command = commands - k / (1.0 + k) * (commands - np.clip(commands, lower, upper))
-    return command @ np.linalg.inv(vehicle.mixer).T
+    return command @ vehicle.inverse_mixer.T
 
 
 def delivered_wrench(vehicle: Vehicle, commands: np.ndarray, k_A: float, k_a: float, deadzone: str) -> np.ndarray:
@@ -128,18 +131,22 @@ def delivered_wrench(vehicle: Vehicle, commands: np.ndarray, k_A: float, k_a: fl
         q = propeller_loop_exact(vehicle, commands, k_A, k_a)
     else:
         raise ValueError(f"deadzone: expected 'box' or 'propeller', got {deadzone!r}")
-    return np.clip(q, 0.0, vehicle.max_propeller_speed_rad_s ** 2) @ vehicle.mixer.T
+    return _clip_and_mix(vehicle, q)
 
 
-def survival(vehicle: Vehicle, commands: np.ndarray, delivered: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(torque survival s, thrust given away relative to clipping / m g) per command; see the module."""
+def survival(vehicle: Vehicle, commands: np.ndarray, delivered: np.ndarray,
+             clipped: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(torque survival s, thrust given away relative to clipping / m g) per command; see the module.
+
+    ``clipped`` is the wrench plain clipping delivers for ``commands`` (computed if not given).
+    """
     _, upper = _box(vehicle)
     weight = 1.0 / upper[1:] ** 2
     nominal_torque, torque = commands[:, 1:], delivered[:, 1:]
     s = (torque * nominal_torque * weight).sum(axis=1) / (nominal_torque ** 2 * weight).sum(axis=1)
-    clipped = np.clip(commands @ np.linalg.inv(vehicle.mixer).T, 0.0, vehicle.max_propeller_speed_rad_s ** 2)
-    thrust_clip = clipped @ vehicle.mixer[0]
-    given_away = (thrust_clip - delivered[:, 0]) / (vehicle.mass_kg * vehicle.gravity_m_s2)
+    if clipped is None:
+        clipped = _clip_and_mix(vehicle, commands @ vehicle.inverse_mixer.T)
+    given_away = (clipped[:, 0] - delivered[:, 0]) / vehicle.hover_thrust_n
     return s, given_away
 
 
@@ -182,8 +189,8 @@ class AwcGainDesign:
     grid: np.ndarray
 
 
-def _evaluate(vehicle, commands, k_A, k_a, deadzone):
-    s, given = survival(vehicle, commands, delivered_wrench(vehicle, commands, k_A, k_a, deadzone))
+def _evaluate(vehicle, commands, clipped, k_A, k_a, deadzone):
+    s, given = survival(vehicle, commands, delivered_wrench(vehicle, commands, k_A, k_a, deadzone), clipped)
     return float(s.mean()), float(given.max())
 
 
@@ -212,28 +219,27 @@ def design_awc_gains(vehicle: Vehicle | None = None, deadzone: str = "box", *, t
     vehicle = Vehicle() if vehicle is None else vehicle
     if deadzone not in ("box", "propeller"):
         raise ValueError(f"deadzone: expected 'box' or 'propeller', got {deadzone!r}")
-    hover = vehicle.mass_kg * vehicle.gravity_m_s2
-    t_max = 4 * vehicle.thrust_coefficient * vehicle.max_propeller_speed_rad_s ** 2
+    margin = (vehicle.max_thrust_n - vehicle.hover_thrust_n) / vehicle.hover_thrust_n
     if thrust_margin is None:
-        thrust_margin = (t_max - hover) / hover
+        thrust_margin = margin
     if not (isinstance(thrust_margin, (int, float)) and math.isfinite(thrust_margin) and thrust_margin > 0):
         raise ValueError(f"thrust_margin: must be a positive number (the vehicle's is (T_max - m g) / m g = "
-                         f"{(t_max - hover) / hover:.3g}), got {thrust_margin!r}")
+                         f"{margin:.3g}), got {thrust_margin!r}")
     grid = np.asarray(grid, dtype=float)
     commands = command_set(vehicle)
+    clipped = _clip_and_mix(vehicle, commands @ vehicle.inverse_mixer.T)  # plain clipping, once for the whole grid
     table = np.empty((len(grid), len(grid), 2))
     for i, k_A in enumerate(grid):
         for j, k_a in enumerate(grid):
-            table[i, j] = _evaluate(vehicle, commands, k_A, k_a, deadzone)
+            table[i, j] = _evaluate(vehicle, commands, clipped, k_A, k_a, deadzone)
     # Equal gains are plain clipping on the propellers and give no thrust away, so some pair qualifies.
     allowed = table[:, :, 1] <= thrust_margin + 1e-12
     best = table[:, :, 0][allowed].max()
     ties = allowed & (table[:, :, 0] >= best - _TIE * abs(best))
     distance = (np.log(grid[:, None] / PAPER_K_A) ** 2 + np.log(grid[None, :] / PAPER_K_A_ATTITUDE) ** 2)
     i, j = np.unravel_index(np.argmin(np.where(ties, distance, np.inf)), distance.shape)
-    clip_s, _ = survival(vehicle, commands, np.clip(commands @ np.linalg.inv(vehicle.mixer).T, 0.0,
-                                                    vehicle.max_propeller_speed_rad_s ** 2) @ vehicle.mixer.T)
-    paper_s, paper_given = _evaluate(vehicle, commands, PAPER_K_A, PAPER_K_A_ATTITUDE, deadzone)
+    clip_s, _ = survival(vehicle, commands, clipped, clipped)
+    paper_s, paper_given = _evaluate(vehicle, commands, clipped, PAPER_K_A, PAPER_K_A_ATTITUDE, deadzone)
     return AwcGainDesign(deadzone, float(grid[i]), float(grid[j]), float(table[i, j, 0]), float(table[i, j, 1]),
                          float(thrust_margin), float(clip_s.mean()), paper_s, paper_given, len(commands), table)
 

@@ -69,7 +69,9 @@ def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
 
 
 def compare_strategies(scenario: Scenario, strategies: Sequence[str] | None = None) -> dict[str, Result]:
-    """Fly ``scenario`` with each entry (:data:`DEFAULT_ENTRIES` by default: every strategy and the AWC's readings)."""
+    """Fly ``scenario`` with each entry (:data:`DEFAULT_ENTRIES` by default: every strategy and the AWC's readings).
+
+    Every entry is checked before the first flight."""
     names = list(strategies or DEFAULT_ENTRIES)
     flown = [_with_strategy(scenario, n) for n in names]  # a bad entry fails before any flight
     results = simulate_batch(flown, log="full")
@@ -165,8 +167,6 @@ def write_comparison(scenario: Scenario, out: Path, *, strategies: Sequence[str]
            "take a larger step or a smaller maximum")
     out.mkdir(parents=True, exist_ok=True)
     names = list(strategies or DEFAULT_ENTRIES)
-    for name in names:
-        _with_strategy(scenario, name)  # a bad entry fails before any flight
     say = progress or (lambda message: None)
     say(f"flying {len(names)} strategies on {scenario.name}...")
     results = compare_strategies(scenario, names)

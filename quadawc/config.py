@@ -7,8 +7,8 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
-by the LMIs: :func:`quadawc.design.saturation_designed_gains`), ``[[obstacles]]`` (each with ``type = "sphere" | "box" |
-"cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
+by the LMIs: :func:`quadawc.design.saturation_designed_gains`), ``[[obstacles]]`` (each with
+``type = "sphere" | "box" | "cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
 keys are the fields of the matching dataclass; ``examples/paper.toml`` shows them all.
 
 Every problem — a missing file, invalid TOML, an unknown key, a wrong type, a value out
@@ -25,7 +25,8 @@ import typing
 from pathlib import Path
 from typing import Any
 
-from .scenario import Gains, Guidance, Scenario, Simulation, paper_case
+from .scenario import AWC_DEADZONES, Gains, Guidance, Scenario, Simulation, paper_case
+from .validate import choice
 from .sensor import Sensor
 from .vehicle import Vehicle
 from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -163,9 +164,7 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         # deadzone, certified by the LMIs of Theorems 3.1 and 3.2.
         from .design import DesignError, saturation_designed_gains
 
-        deadzone = data.get("awc_deadzone", "box")
-        if deadzone not in ("box", "propeller"):
-            raise ConfigError(f"awc_deadzone: expected one of box, propeller, got {deadzone!r}")
+        deadzone = choice("awc_deadzone", data.get("awc_deadzone", "box"), AWC_DEADZONES, error=ConfigError)
         try:
             parts["gains"], _, _ = saturation_designed_gains(vehicle, deadzone)
         except (DesignError, ValueError) as error:

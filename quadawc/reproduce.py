@@ -2,8 +2,9 @@
 
 Case 3 is flown under both readings of the AWC's deadzone (:mod:`quadawc.awc`): the box of
 fixed channel limits the paper's theory draws (the default reading, Table 1's row "3"), and
-the coupled propeller deadzone of Remark 4.2, always shown beside it. Each case flies until it arrives, or for at most ``max_duration_s`` (60 s by default), so
-that a slow case still reaches the destination; the table says whether it arrived within
+the coupled propeller deadzone of Remark 4.2, always shown beside it. Each case flies until
+it arrives, or for at most ``max_duration_s`` (60 s by default), so that a slow case still
+reaches the destination; the table says whether it arrived within
 the paper's 15 s. Path lengths are measured until the run ends.
 """
 
@@ -21,8 +22,8 @@ from .scenarios import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 from .runner import simulate
 from .simulator import Result
 
-__all__ = ["CASES", "DEFAULT_READING", "case_scenario", "run_cases", "table1", "format_table1", "write_paper_outputs",
-           "layout_sensitivity", "format_layouts"]
+__all__ = ["CASES", "LABELS", "DEFAULT_READING", "case_scenario", "run_cases", "table1", "format_table1",
+           "write_paper_outputs", "layout_sensitivity", "format_layouts"]
 
 PAPER_HORIZON_S = 15.0
 #: The flights of ``quadawc paper``: Cases 1 and 2, and Case 3 under each reading of the AWC's deadzone.
@@ -31,7 +32,8 @@ CASES = ("1", "2", "3-box", "3-propeller")
 DEFAULT_READING = "box"
 CASE_NAMES = {case: PAPER_CASES[int(case[0])].name for case in CASES}
 READINGS = {"3-box": "box", "3-propeller": "propeller"}
-_LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
+#: Each flight's name in legends, panels and progress lines.
+LABELS = {"1": "Case 1", "2": "Case 2", "3-box": "Case 3, box", "3-propeller": "Case 3, propeller"}
 
 
 def case_scenario(case: str, *, layout: str = "default", max_duration_s: float = 60.0, gains: Gains | None = None):
@@ -62,7 +64,7 @@ def run_cases(*, layout: str = "default", max_duration_s: float = 60.0, gains: G
         results[case] = simulate(scenario)
         if progress is not None:
             r = results[case]
-            progress(f"{_LABELS[case]} ({CASE_NAMES[case]}): {r.termination.label} after {r.duration_s:.2f} s, "
+            progress(f"{LABELS[case]} ({CASE_NAMES[case]}): {r.termination.label} after {r.duration_s:.2f} s, "
                      f"path {r.path_length_m:.3f} m [{time.perf_counter() - start:.2f} s wall]")
     return results
 
@@ -152,10 +154,10 @@ def format_table1(table: dict) -> str:
         )
     for case, row in rows:
         if row["termination"] == "reached" and not row["arrived_within_15_s"]:
-            lines.append(f"{_LABELS[case]} needed {row['duration_s']:.2f} s to arrive, more than the paper's 15 s: "
+            lines.append(f"{LABELS[case]} needed {row['duration_s']:.2f} s to arrive, more than the paper's 15 s: "
                          "it was flown until it arrived.")
         elif row["termination"] != "reached":
-            lines.append(f"{_LABELS[case]} did not arrive: it ended as {row['termination']} at "
+            lines.append(f"{LABELS[case]} did not arrive: it ended as {row['termination']} at "
                          f"{row['duration_s']:.2f} s.")
     return "\n".join(lines)
 
@@ -175,9 +177,9 @@ def write_paper_outputs(results: dict[str, Result], out: Path, *, time_series_fo
     (out / f"table1{suffix}.json").write_text(json.dumps(table, indent=2) + "\n")
     (out / f"table1{suffix}.md").write_text("# Table 1: distance travelled\n\n" + format_table1(table) + "\n")
     ordered = [results[c] for c in CASES]
-    labels = [_LABELS[c] for c in CASES]
+    labels = [LABELS[c] for c in CASES]
     threes = [results[c] for c in READINGS]
-    three_labels = [_LABELS[c] for c in READINGS]
+    three_labels = [LABELS[c] for c in READINGS]
     here = [(plot_trajectories, (ordered, labels, out / f"fig06_trajectories{suffix}.png", "Figure 6: trajectories"))]
     for case, number in (("1", 7), ("2", 8)):
         here.append((plot_propeller_speeds, (results[case], out / f"fig{number:02d}_propeller_speeds_case{case}{suffix}.png",
@@ -243,7 +245,7 @@ def layout_sensitivity(layouts=None, *, max_duration_s: float = 60.0, gains: Gai
                          "ordering_holds": table["readings"][reading]["ordering_case1_lt_case3_lt_case2"]})
         if progress is not None:
             progress(f"layout {layout}: " + ", ".join(
-                f"{_LABELS[c]} {table['cases'][c]['path_length_m']:.2f} m {table['cases'][c]['termination']}"
+                f"{LABELS[c]} {table['cases'][c]['path_length_m']:.2f} m {table['cases'][c]['termination']}"
                 for c in CASES))
     return rows
 

@@ -13,7 +13,7 @@ from typing import Union
 
 import numpy as np
 
-from .awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, box_limits
+from .awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, vehicle_box
 from .sensor import Sensor
 from .validate import LIMITS, boolean, choice, integer, non_negative, positive, vector, within
 from .strategies import STRATEGIES as _STRATEGIES
@@ -342,15 +342,12 @@ class Scenario:
         """(lower, upper) channel limits of the box deadzone, [T, tau1, tau2, tau3] (N, N m).
 
         ``awc_box_limits`` if given, else each channel's range over the propellers' box
-        [0, w_max^2] (:func:`quadawc.awc.box_limits`).
+        [0, w_max^2] (:func:`quadawc.awc.vehicle_box`).
         """
         if self.awc_box_limits is not None:
             t, r, p, y = self.awc_box_limits
             return (0.0, -r, -p, -y), (t, r, p, y)
-        w2 = self.vehicle.max_propeller_speed_rad_s ** 2
-        # The plain-Python body of the compiled function: one formula, no compilation here.
-        lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (w2,) * 4, self.vehicle.params())
-        return tuple(float(v) for v in lower), tuple(float(v) for v in upper)
+        return vehicle_box(self.vehicle)
 
     @property
     def case(self) -> int | None:

@@ -606,11 +606,16 @@ class Result:
         return path
 
 
+def _max_steps(simulation) -> int:
+    """Control steps of the longest flight: the duration over the control step, rounded up."""
+    return int(math.ceil(simulation.duration_s / simulation.control_step_s - 1e-9))
+
+
 def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
     sim = scenario.simulation
     h = sim.control_step_s
     return SimulationParams(
-        h, sim.integration_substeps, int(math.ceil(sim.duration_s / h - 1e-9)),
+        h, sim.integration_substeps, _max_steps(sim),
         sim.steps_per(scenario.guidance.rate_hz, "guidance.rate_hz"),
         sim.steps_per(scenario.sensor.rate_hz, "sensor.rate_hz"), sim.goal_tolerance_m, log_every,
         scenario.saturation,
@@ -653,14 +658,16 @@ def pack(scenario: Scenario, log_every: int | None = None):
 def log_bytes(scenario: Scenario, log=None) -> int:
     """Bytes of the time series a flight of ``scenario`` keeps with ``log`` (as :func:`quadawc.simulate` takes it)."""
     every, logging = _resolve_log(scenario, log)
-    if not logging:
-        return 0
-    steps = math.ceil(scenario.simulation.duration_s * scenario.simulation.control_rate_hz - 1e-9)
-    return (steps // every + 2) * N_COLUMNS * 8
+    return _rows(_max_steps(scenario.simulation), every, logging) * N_COLUMNS * 8
+
+
+def _rows(max_steps: int, log_every: int, logging: bool) -> int:
+    """Rows of the time series: every ``log_every``-th step and the last one (0 without logging)."""
+    return max_steps // log_every + 2 if logging else 0
 
 
 def _log_rows(settings: SimulationParams, logging: bool) -> int:
-    return settings.max_steps // settings.log_every + 2 if logging else 0
+    return _rows(settings.max_steps, settings.log_every, logging)
 
 
 def _resolve_log(scenario: Scenario, log) -> tuple[int, bool]:
