@@ -17,7 +17,7 @@ SINGLE = r"""
 import json, time
 t0 = time.perf_counter()
 import quadawc
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 t_import = time.perf_counter() - t0
 t0 = time.perf_counter()
 quadawc.simulate(paper(1, duration_s=0.01))
@@ -37,7 +37,7 @@ BATCH = r"""
 import json, math, resource, sys, time, dataclasses
 import numpy as np
 import quadawc
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 n = int(sys.argv[1]) if len(sys.argv) > 1 else %d
 mix = ("clip", "paper-static") if "%s" == "alternating" else ("clip",)
 rng = np.random.default_rng(0)

@@ -31,7 +31,7 @@ from rotorpy_peer import rotorpy_version, time_rotorpy_batch, time_rotorpy_singl
 import numpy as np  # noqa: E402
 
 import quadawc  # noqa: E402
-from quadawc.scenarios import paper  # noqa: E402
+from quadawc.scenario.paper import paper  # noqa: E402
 
 
 BATCH_SIZES = (1, 100, 1000)

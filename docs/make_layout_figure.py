@@ -4,9 +4,9 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from quadawc.plots import plot_top_view
-from quadawc.reproduce import CASES, LABELS, run_cases
-from quadawc.scenarios import PAPER_LAYOUTS
+from quadawc.plots.figures import plot_top_view
+from quadawc.analysis.reproduce import CASES, LABELS, run_cases
+from quadawc.scenario.paper import PAPER_LAYOUTS
 
 layouts = list(PAPER_LAYOUTS)
 fig = Figure(figsize=(4 * len(layouts), 4))

@@ -1,17 +1,18 @@
 """quadawc: guidance and control of quadrotors whose propellers saturate.
 
 The public API: :class:`Vehicle`, :class:`Scenario` and its parts, :func:`simulate`,
-:class:`Result`, :class:`Termination`, and the ready-made :mod:`quadawc.scenarios`.
+:class:`Result`, :class:`Termination`, and the ready-made :mod:`quadawc.scenarios` (the module :mod:`quadawc.scenario.paper`).
 """
 
-from . import dynamics, scenarios
-from .scenario import Gains, Guidance, Scenario, Simulation
-from .sensor import Sensor
-from .runner import simulate, simulate_batch
-from .simulator import COLUMNS, METRICS, Result, Termination
-from .vehicle import Vehicle
-from .wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
-from .world import Box, Cylinder, Sphere
+from quadawc.model import dynamics
+from quadawc.scenario import paper as scenarios
+from quadawc.scenario.scenario import Gains, Guidance, Scenario, Simulation
+from quadawc.model.sensor import Sensor
+from quadawc.sim.runner import simulate, simulate_batch
+from quadawc.sim.kernel import COLUMNS, METRICS, Result, Termination
+from quadawc.model.vehicle import Vehicle
+from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
+from quadawc.model.world import Box, Cylinder, Sphere
 
 __version__ = "0.1.0"
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from quadawc import __version__
 
 __all__ = ["main"]
 
@@ -36,11 +36,11 @@ def _output_folder(path: str) -> Path:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from .reproduce import format_layouts, format_table1, layout_sensitivity, run_cases, write_paper_outputs
+    from quadawc.analysis.reproduce import format_layouts, format_table1, layout_sensitivity, run_cases, write_paper_outputs
 
     out = _output_folder(args.out)
     if args.design or args.solver is not None:
-        from .design import check_solver
+        from quadawc.design.lmis import check_solver
 
         check_solver(args.solver or "CLARABEL")  # before any flight
     if not (args.max_duration > 0 and args.max_duration < float("inf")):
@@ -80,22 +80,22 @@ def _designed(args: argparse.Namespace):
     """The gains of ``--design``: by case (saturation design, one per reading) or one set (the LMI objectives)."""
     solver = args.solver or "CLARABEL"
     if args.objective == "saturation":
-        from .design import saturation_designed_gains
+        from quadawc.design.lmis import saturation_designed_gains
 
         gains, parts = {}, []
         for case, reading in (("3-box", "box"), ("3-propeller", "propeller")):
             gains[case], description, _ = saturation_designed_gains(deadzone=reading, solver=solver)
             parts.append(description)
         return gains, "; ".join(parts)
-    from .design import designed_gains
+    from quadawc.design.lmis import designed_gains
 
     return designed_gains(objective=args.objective, solver=solver)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .config import load_scenario
-    from .plots import plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories, plot_velocities
-    from .runner import simulate
+    from quadawc.scenario.config import load_scenario
+    from quadawc.plots.figures import plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories, plot_velocities
+    from quadawc.sim.runner import simulate
 
     scenario = load_scenario(args.scenario)
     out = _output_folder(args.out)
@@ -117,9 +117,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import format_comparison, format_layout_gusts, write_comparison
-    from .config import load_scenario
-    from .scenarios import PAPER_LAYOUTS, paper
+    from quadawc.analysis.compare import format_comparison, format_layout_gusts, write_comparison
+    from quadawc.scenario.config import load_scenario
+    from quadawc.scenario.paper import PAPER_LAYOUTS, paper
 
     if args.gust_step <= 0 or args.gust_max < 0:
         raise ValueError("--gust-step must be positive and --gust-max non-negative")
@@ -163,17 +163,17 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from .design import main_design
-    from .vehicle import Vehicle
+    from quadawc.design.lmis import main_design
+    from quadawc.model.vehicle import Vehicle
 
     vehicle = Vehicle()
     if args.vehicle is not None:
-        from .config import load_vehicle
+        from quadawc.scenario.config import load_vehicle
 
         vehicle = load_vehicle(args.vehicle)
     if args.awc_gains:
-        from .awc_design import format_awc_design
-        from .design import saturation_designed_gains
+        from quadawc.design.awc_gains import format_awc_design
+        from quadawc.design.lmis import saturation_designed_gains
 
         readings = ("box", "propeller") if args.deadzone == "both" else (args.deadzone,)
         report = {}
@@ -201,7 +201,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import SweepInterrupted, arrival_table, run_sweep
+    from quadawc.campaign.sweep import SweepInterrupted, arrival_table, run_sweep
 
     executor = "dask" if args.dask is not None else "local"
     try:
@@ -218,7 +218,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from .report import report
+    from quadawc.analysis.report import report
 
     written = report(args.results, args.out, heatmap=tuple(args.heatmap) if args.heatmap else None)
     print(written["summary_markdown"])
@@ -228,7 +228,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _add_campaign_commands(subparsers) -> None:
     """``quadawc sweep`` and ``quadawc report`` (docs/sweep.md)."""
-    from .sweep import DEFAULT_BATCH_SIZE
+    from quadawc.campaign.sweep import DEFAULT_BATCH_SIZE
 
     p = subparsers.add_parser("sweep", help="run a Monte Carlo campaign from a sweep TOML file (docs/sweep.md)",
                               description="Fly every run of a sweep specification into a results folder; running "

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from quadawc import Vehicle, simulate
-from quadawc.actuators import motor_step, reachable_squared_speeds
-from quadawc.scenarios import paper
+from quadawc.model.actuators import motor_step, reachable_squared_speeds
+from quadawc.scenario.paper import paper
 
 
 def test_first_order_lag_is_exact(vehicle):

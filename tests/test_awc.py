@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Vehicle
-from quadawc.awc import solve_static_awc
-from quadawc.saturation import saturate_wrench
+from quadawc.control.awc import solve_static_awc
+from quadawc.model.saturation import saturate_wrench
 
 
 def brute_force_solutions(vehicle, nominal, gains):
@@ -87,7 +87,7 @@ def test_equal_gains_reduce_to_per_propeller_clip(vehicle):
 @settings(max_examples=80, deadline=None)
 def test_loop_with_per_propeller_bounds_matches_brute_force(values, a, b):
     # The rate-aware AWC clips to what each propeller reaches within a step: [lower_i, upper_i].
-    from quadawc.awc import loop_matrix, solve_static_awc_into
+    from quadawc.control.awc import loop_matrix, solve_static_awc_into
 
     vehicle = Vehicle()
     w2 = 630.0**2
@@ -125,7 +125,7 @@ def test_the_first_guess_moves_the_answer_only_within_the_solver_tolerance(value
     # The closed loop passes the last step's region as the guess: any guess, right or
     # wrong, must give the unique solution (the active set, or else all 81 regions), to the
     # tolerance with which the solver accepts a region.
-    from quadawc.awc import loop_matrix, solve_static_awc_into
+    from quadawc.control.awc import loop_matrix, solve_static_awc_into
 
     vehicle = Vehicle()
     gains = np.array([1.0, 7.0, 7.0, 7.0])
@@ -156,7 +156,7 @@ def test_a_loop_without_solution_tries_every_region_and_reports_its_residual(veh
     # K = -I (not a valid design: gains must be >= 0) makes I + G D singular in every region
     # where a propeller saturates, and the unsaturated region cannot hold a saturating
     # command: no solution. The solver must end (all 81 regions tried) and say so.
-    from quadawc.awc import loop_matrix, solve_static_awc_into
+    from quadawc.control.awc import loop_matrix, solve_static_awc_into
 
     gains = np.full(4, -1.0)
     g = loop_matrix(gains, np.empty((4, 4)))

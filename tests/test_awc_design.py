@@ -1,11 +1,11 @@
-"""AWC gains designed from the coupled saturation (quadawc.awc_design), against independent computations."""
+"""AWC gains designed from the coupled saturation (quadawc.design.awc_gains), against independent computations."""
 
 import numpy as np
 import pytest
 
 from quadawc import Vehicle
-from quadawc.awc import solve_static_awc
-from quadawc.awc_design import (GRID, box_loop_exact, command_set, delivered_wrench, design_awc_gains,
+from quadawc.control.awc import solve_static_awc
+from quadawc.design.awc_gains import (GRID, box_loop_exact, command_set, delivered_wrench, design_awc_gains,
                                 propeller_loop_exact, survival)
 
 

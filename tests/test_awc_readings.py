@@ -1,4 +1,4 @@
-"""The AWC's readings: box or propeller deadzone, exact, delayed or open loop (quadawc.awc.static_awc)."""
+"""The AWC's readings: box or propeller deadzone, exact, delayed or open loop (quadawc.control.awc.static_awc)."""
 
 import dataclasses
 
@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Vehicle, simulate
-from quadawc.awc import (BOX_DEADZONE, DELAYED_LOOP, EXACT_LOOP, OPEN_LOOP, PROPELLER_DEADZONE, box_limits,
+from quadawc.control.awc import (BOX_DEADZONE, DELAYED_LOOP, EXACT_LOOP, OPEN_LOOP, PROPELLER_DEADZONE, box_limits,
                          loop_matrix, static_awc)
-from quadawc.config import ConfigError, scenario_from_dict
-from quadawc.scenarios import paper
+from quadawc.scenario.config import ConfigError, scenario_from_dict
+from quadawc.scenario.paper import paper
 
 # The paper's vehicle, by hand: k = 7.5e-6 N/(rad/s)^2, l = 0.1185 m, b = 1.4e-7 N m/(rad/s)^2, w_max = 630 rad/s.
 W2 = 630.0**2

@@ -5,7 +5,7 @@ import pytest
 
 import quadawc
 from quadawc import ConstantWind, RectangularGust, Sphere, Termination, simulate, simulate_batch
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 
 
 def varied_scenarios():

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from quadawc.cli import main
-from quadawc.scenarios import PAPER_PATH_LENGTHS_M
+from quadawc.scenario.paper import PAPER_PATH_LENGTHS_M
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -183,7 +183,7 @@ def test_compare_on_a_short_horizon(tmp_path, capsys):
     assert set(table["strategies"]) == {"clip", "paper-static", "px4", "dynamic"}
     # The values are those of the flights themselves (2 s of the paper's scenario).
     from quadawc import simulate
-    from quadawc.scenarios import paper
+    from quadawc.scenario.paper import paper
 
     for name, row in table["strategies"].items():
         flight = simulate(dataclasses.replace(paper(3, duration_s=2.0), strategy=name), log="summary")
@@ -201,7 +201,7 @@ def test_compare_on_a_short_horizon(tmp_path, capsys):
 
 
 def test_paper_outputs_are_the_same_drawn_in_one_process_or_two(tmp_path):
-    from quadawc.reproduce import run_cases, write_paper_outputs
+    from quadawc.analysis.reproduce import run_cases, write_paper_outputs
 
     results = run_cases(max_duration_s=0.3)
     names = {}
@@ -220,7 +220,7 @@ def _fails(path):
 
 
 def test_an_error_in_the_other_process_reaches_the_caller(tmp_path):
-    from quadawc.reproduce import _run_jobs
+    from quadawc.analysis.reproduce import _run_jobs
 
     with pytest.raises(OSError, match="cannot write"):
         _run_jobs([], [(_fails, (tmp_path / "x.png",))], workers=2)

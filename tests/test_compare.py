@@ -1,15 +1,16 @@
-"""quadawc compare (quadawc.compare): entries, the gust sweep's bisection, the tables."""
+"""quadawc compare (quadawc.analysis.compare): entries, the gust sweep's bisection, the tables."""
 
 import dataclasses
 from types import SimpleNamespace
 
 import pytest
 
-from quadawc import compare, simulate
-from quadawc.compare import (DEFAULT_ENTRIES, _with_strategy, compare_strategies, format_layout_gusts, gust_sweep,
+from quadawc import simulate
+from quadawc.analysis import compare
+from quadawc.analysis.compare import (DEFAULT_ENTRIES, _with_strategy, compare_strategies, format_layout_gusts, gust_sweep,
                              largest_gust)
-from quadawc.design import saturation_designed_gains
-from quadawc.scenarios import paper
+from quadawc.design.lmis import saturation_designed_gains
+from quadawc.scenario.paper import paper
 
 
 def test_an_entry_names_a_strategy_and_the_awcs_reading():

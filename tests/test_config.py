@@ -3,8 +3,8 @@ from pathlib import Path
 
 import pytest
 
-from quadawc.config import ConfigError, load_scenario
-from quadawc.scenarios import paper
+from quadawc.scenario.config import ConfigError, load_scenario
+from quadawc.scenario.paper import paper
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 
@@ -77,7 +77,7 @@ def test_designed_gains_from_a_file(tmp_path):
     designed = designed.replace('case = 3 ', 'gains = "design"\ncase = 3 ')
     scenario = load_scenario(write(tmp_path, designed))
     # K_A, K_a from the saturation analysis for the file's box deadzone; the rest stays the paper's.
-    from quadawc.awc_design import design_awc_gains
+    from quadawc.design.awc_gains import design_awc_gains
 
     chosen = design_awc_gains(deadzone="box")
     assert (scenario.gains.k_A, scenario.gains.k_a) == (chosen.k_A, (chosen.k_a,) * 3)

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from quadawc.control import (
+from quadawc.control.laws import (
     attitude_control,
     desired_attitude,
     desired_body_rate,
@@ -11,7 +11,7 @@ from quadawc.control import (
     filtered_derivative,
     thrust_control,
 )
-from quadawc.dynamics import derivative, euler_rate_matrix
+from quadawc.model.dynamics import derivative, euler_rate_matrix
 
 
 def test_desired_attitude_by_hand():

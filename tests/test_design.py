@@ -1,4 +1,4 @@
-"""Tests of quadawc.design: LMIs (20) and (36), their certificates, the gain family,
+"""Tests of quadawc.design.lmis: LMIs (20) and (36), their certificates, the gain family,
 the well-posedness of the AWC algebraic loop and the ``quadawc design`` entry point.
 
 Reference answers do not come from quadawc: a Lyapunov equation solved by hand, the
@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadawc.design import (
+from quadawc.design.lmis import (
     AttitudeDesign,
     DesignError,
     InfeasibleDesignError,
@@ -41,7 +41,7 @@ from quadawc.design import (
     velocity_lmi,
     velocity_multipliers,
 )
-from quadawc.vehicle import Vehicle
+from quadawc.model.vehicle import Vehicle
 
 SOLVERS = [name for name in ("CLARABEL", "SCS") if name in sdp_solvers()]
 TWO_SOLVERS = pytest.mark.skipif(len(SOLVERS) < 2, reason="needs both Clarabel and SCS")
@@ -541,7 +541,7 @@ def test_results_are_immutable():
 
 
 def test_dynamic_awc_lmi_is_only_non_strictly_feasible():
-    from quadawc.design import design_dynamic_awc
+    from quadawc.design.lmis import design_dynamic_awc
 
     result = design_dynamic_awc(Vehicle(), (5.0, 25.0, 25.0, 25.0))
     # Eigenvalues recomputed here: each channel's block [[2bx, x-bu],[*, -2u]] is singular.

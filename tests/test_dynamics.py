@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from quadawc import Vehicle
-from quadawc.dynamics import derivative, euler_rate_matrix, euler_rates, rotation_matrix
-from quadawc.integrate import rk4_step
+from quadawc.model.dynamics import derivative, euler_rate_matrix, euler_rates, rotation_matrix
+from quadawc.model.integrate import rk4_step
 
 
 def test_hover_is_an_equilibrium(vehicle):

@@ -3,9 +3,9 @@
 import tomllib
 from pathlib import Path
 
-from quadawc.awc_design import design_awc_gains
-from quadawc.scenarios import PAPER_LAYOUTS
-from quadawc.sweep import expand, load_spec
+from quadawc.design.awc_gains import design_awc_gains
+from quadawc.scenario.paper import PAPER_LAYOUTS
+from quadawc.campaign.sweep import expand, load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Vehicle
-from quadawc.saturation import squared_speeds_from_wrench
+from quadawc.model.saturation import squared_speeds_from_wrench
 from quadawc.strategies.betaflight import (
     BETAFLIGHT_UNALLOCATED_OFFSET,
     BETAFLIGHT_WORK_SIZE,

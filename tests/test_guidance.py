@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import StateSpace, lsim, step
 
-from quadawc.guidance import (
+from quadawc.control.guidance import (
     GuidanceParams,
     attractive_velocity,
     ellipsoid_radius,

@@ -5,8 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from quadawc.dynamics import derivative
-from quadawc.integrate import RK4_A, RK4_B, RK4_C, RK4_ORDER, rk4_step, shifted_sin_cos
+from quadawc.model.dynamics import derivative
+from quadawc.model.integrate import RK4_A, RK4_B, RK4_C, RK4_ORDER, rk4_step, shifted_sin_cos
 
 
 def test_tableau_is_consistent():

@@ -6,10 +6,10 @@ import pytest
 
 from quadawc import ConstantWind, Sensor, Simulation, simulate, simulate_batch
 from quadawc.cli import main
-from quadawc.scenarios import paper
-from quadawc.simulator import N_COLUMNS, Termination, log_bytes
+from quadawc.scenario.paper import paper
+from quadawc.sim.kernel import N_COLUMNS, Termination, log_bytes
 from quadawc.validate import LIMITS
-from quadawc.wind import DrydenTurbulence
+from quadawc.model.wind import DrydenTurbulence
 
 
 @pytest.mark.parametrize("settings, message", [
@@ -59,12 +59,12 @@ def test_a_state_too_large_for_its_distances_diverges():
     (["paper", "--max-duration", "inf"], "--max-duration: must be a positive number of seconds"),
 ])
 def test_bad_options_fail_in_one_line_before_any_flight(argv, message, tmp_path, capsys, monkeypatch):
-    import quadawc.runner
+    import quadawc.sim.runner
 
     def no_flight(*args, **kwargs):
         raise AssertionError("a flight started before the options were checked")
 
-    monkeypatch.setattr(quadawc.runner, "_fly", no_flight)
+    monkeypatch.setattr(quadawc.sim.runner, "_fly", no_flight)
     assert main(argv + ["--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1] and err[-1].startswith(f"quadawc {argv[0]}: error:")
@@ -89,7 +89,7 @@ def test_awc_gains_that_make_the_loop_ill_conditioned_are_refused():
 
 
 def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_path, capsys):
-    from quadawc.runner import AwcResidualWarning
+    from quadawc.sim.runner import AwcResidualWarning
 
     # The paper's propeller reading solves its loop to ~7e-14 N; a tolerance below that must be reported.
     monkeypatch.setattr(LIMITS, "awc_residual_n", 1e-15)

@@ -7,19 +7,19 @@ import pytest
 from matplotlib.figure import Figure
 
 from quadawc import simulate
-from quadawc.plots import STYLE, plot_distance, plot_largest_gust, plot_propeller_speeds, plot_top_view
-from quadawc.scenarios import paper
+from quadawc.plots.figures import STYLE, plot_distance, plot_largest_gust, plot_propeller_speeds, plot_top_view
+from quadawc.scenario.paper import paper
 
 CHILD = """
 import json, sys
 import matplotlib
 before = {k: repr(v) for k, v in dict.items(matplotlib.rcParams)}  # raw: no backend resolution
 backend = matplotlib.rcParams._get_backend_or_none()
-import quadawc.plots, quadawc.report
+import quadawc.plots.figures, quadawc.analysis.report
 from quadawc import simulate
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 r = simulate(paper(2, duration_s=0.2))
-quadawc.plots.plot_propeller_speeds(r, sys.argv[1])
+quadawc.plots.figures.plot_propeller_speeds(r, sys.argv[1])
 after = {k: repr(v) for k, v in dict.items(matplotlib.rcParams)}
 print(json.dumps({"same": before == after, "backend": [backend, matplotlib.rcParams._get_backend_or_none()],
                   "pyplot": "matplotlib.pyplot" in sys.modules}))

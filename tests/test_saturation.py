@@ -3,7 +3,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Vehicle
-from quadawc.saturation import deadzone, saturate, saturate_wrench
+from quadawc.model.saturation import deadzone, saturate, saturate_wrench
 
 finite = st.floats(-1e3, 1e3)
 

@@ -1,12 +1,12 @@
-"""Scenarios (quadawc.scenario, quadawc.scenarios): validation, derived values, the paper's cases."""
+"""Scenarios (quadawc.scenario.scenario, quadawc.scenario.paper): validation, derived values, the paper's cases."""
 
 import dataclasses
 
 import pytest
 
 from quadawc import Cylinder, Gains, Guidance, Scenario, Simulation, Vehicle
-from quadawc.scenario import PAPER_CASES
-from quadawc.scenarios import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
+from quadawc.scenario.scenario import PAPER_CASES
+from quadawc.scenario.paper import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 
 
 def test_the_papers_cases_and_their_settings():

@@ -1,4 +1,4 @@
-"""The range sensor (quadawc.sensor): ray grid, scans against casting each ray alone, noise."""
+"""The range sensor (quadawc.model.sensor): ray grid, scans against casting each ray alone, noise."""
 
 import math
 
@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Box, Cylinder, Sensor, Sphere
-from quadawc.dynamics import rotation_matrix
-from quadawc.sensor import SCAN_WORK_ROWS, normal_sample, ray_directions, rays_per_azimuth, scan
-from quadawc.world import encode_world, ray_distance
+from quadawc.model.dynamics import rotation_matrix
+from quadawc.model.sensor import SCAN_WORK_ROWS, normal_sample, ray_directions, rays_per_azimuth, scan
+from quadawc.model.world import encode_world, ray_distance
 
 
 def test_the_default_grid_by_hand():
@@ -89,7 +89,7 @@ def test_range_noise_is_seeded_and_has_the_requested_spread():
 
 
 def test_rays_per_azimuth_counts_the_consecutive_rays_of_one_azimuth():
-    from quadawc.sensor import rays_per_azimuth
+    from quadawc.model.sensor import rays_per_azimuth
 
     for sensor in (Sensor(), Sensor(elevation_fov_deg=0), Sensor(elevation_fov_deg=30, elevation_resolution_deg=10)):
         column = rays_per_azimuth(sensor)
@@ -130,7 +130,7 @@ def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius, se
     # points of the scan that tests every ray, for sensors with one elevation, with
     # vertical rays, and with a narrow field of view; in a world of cylinders only, and
     # with a sphere and a box among them (which every column may meet).
-    from quadawc.sensor import rays_per_azimuth
+    from quadawc.model.sensor import rays_per_azimuth
 
     position, rotation = pose
     directions = np.ascontiguousarray(ray_directions(sensor).T)
@@ -144,12 +144,12 @@ def test_skipping_columns_that_miss_a_cylinder_changes_no_point(pose, radius, se
 
 
 def test_scan_finds_the_points_of_casting_each_ray_alone():
-    # Against quadawc.world.ray_distance, which casts one ray at all obstacles in turn (the
+    # Against quadawc.model.world.ray_distance, which casts one ray at all obstacles in turn (the
     # other loop order, with no column culling), on poses along the Case 2 flight and a
     # world of all three kinds. Equal to rounding: the compiled loops fuse multiply-adds
     # differently.
-    from quadawc.scenarios import paper
-    from quadawc.sensor import rays_per_azimuth
+    from quadawc.scenario.paper import paper
+    from quadawc.model.sensor import rays_per_azimuth
     from quadawc import simulate
 
     scenario = paper(2, duration_s=12.0)

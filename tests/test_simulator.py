@@ -9,7 +9,7 @@ import pytest
 
 import quadawc
 from quadawc import ConstantWind, Scenario, Simulation, Sphere, Termination, simulate
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +125,7 @@ def test_log_every_keeps_every_kth_sample():
 PURE_PYTHON = """
 import json, sys, numpy as np
 import quadawc
-from quadawc.scenarios import paper
+from quadawc.scenario.paper import paper
 out = {}
 for case in (1, 2, 3):
     r = quadawc.simulate(paper(case, duration_s=0.25))

@@ -6,7 +6,7 @@ import pytest
 from quadawc import Scenario, Simulation, simulate, simulate_batch
 from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dynamic import update
-from quadawc.vehicle import Vehicle
+from quadawc.model.vehicle import Vehicle
 
 
 def gentle():

@@ -14,8 +14,8 @@ import pandas as pd
 import pytest
 
 from quadawc import Cylinder
-from quadawc.scenarios import paper
-from quadawc.sweep import (
+from quadawc.scenario.paper import paper
+from quadawc.campaign.sweep import (
     SweepError,
     expand,
     load_spec,
@@ -24,8 +24,8 @@ from quadawc.sweep import (
     run_sweep,
     spec_from_dict,
 )
-from quadawc.world import encode_world, world_clearance
-from quadawc.worlds import WorldError, forest, rooms
+from quadawc.model.world import encode_world, world_clearance
+from quadawc.scenario.worlds import WorldError, forest, rooms
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -425,7 +425,7 @@ log_every = 100
 
 CHILD = """
 import sys, time
-from quadawc import sweep
+from quadawc.campaign import sweep
 write = sweep._Writer.write
 def slow_write(self, *args):
     write(self, *args)

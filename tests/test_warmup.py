@@ -8,14 +8,15 @@ from pathlib import Path
 
 import numba
 
-from quadawc import warmup
-from quadawc.awc import solve_static_awc_loop
+from quadawc.sim import warmup
+from quadawc.control.awc import solve_static_awc_loop
 from quadawc.strategies.dispatch import FlightStackFamily, PaperFamily, allocate_flight_stack
 
 CHILD = r"""
 import json
-from quadawc import simulate, warmup
-from quadawc.scenarios import paper
+from quadawc import simulate
+from quadawc.sim import warmup
+from quadawc.scenario.paper import paper
 simulate(paper(3, duration_s=0.01))  # compiles the kernel: it must find the helper's functions in the cache
 print(json.dumps({f.__name__: [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
                   for f, _ in warmup.leaf_calls()}))
@@ -24,7 +25,7 @@ print(json.dumps({f.__name__: [sum(f.stats.cache_hits.values()), sum(f.stats.cac
 
 def test_the_kernel_loads_the_helpers_functions_from_the_cache(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    helper = subprocess.run([sys.executable, "-m", "quadawc.warmup", "leaves"], env=env, capture_output=True,
+    helper = subprocess.run([sys.executable, "-m", "quadawc.sim.warmup", "leaves"], env=env, capture_output=True,
                             text=True, timeout=600)
     assert helper.returncode == 0, helper.stderr[-3000:]
     # No marker yet: the child starts a helper of its own too (in the background; it finds
@@ -74,7 +75,7 @@ class _Done:
 
 LEAF_HITS = r"""
 import json
-from quadawc import warmup
+from quadawc.sim import warmup
 for function, args in warmup.leaf_calls():
     function(*args)
 print(json.dumps({f.__name__: [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm, solve_continuous_lyapunov
 
-from quadawc.wind import (
+from quadawc.model.wind import (
     ONE_MINUS_COSINE,
     SAMPLED,
     ConstantWind,

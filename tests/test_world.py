@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadawc import Box, Cylinder, Sphere
-from quadawc.world import encode_world, ray_distance, signed_distance, world_clearance
+from quadawc.model.world import encode_world, ray_distance, signed_distance, world_clearance
 
 
 def cast(obstacle, origin, direction):

@@ -21,8 +21,8 @@ import sys
 from numba.core.runtime import rtsys
 
 import quadawc
-from quadawc import simulator
-from quadawc.scenarios import paper
+from quadawc.sim import kernel as simulator
+from quadawc.scenario.paper import paper
 
 case = int(sys.argv[1]) if len(sys.argv) > 1 else 2
 duration = float(sys.argv[2]) if len(sys.argv) > 2 else 0.2

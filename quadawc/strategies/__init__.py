@@ -2,7 +2,7 @@
 
 Each strategy is one module with compiled functions of one shape — the nominal wrench
 [T, tau1, tau2, tau3] (N, N m) and the vehicle in, the commanded squared propeller speeds
-((rad/s)^2) out, which the actuator (:mod:`quadawc.actuators`) then clips to what the
+((rad/s)^2) out, which the actuator (:mod:`quadawc.model.actuators`) then clips to what the
 propellers can do:
 
 ============================  =====================================================

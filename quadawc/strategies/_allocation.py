@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .._jit import inline_jit
-from ..saturation import wrench_from_squared_speeds
+from quadawc._jit import inline_jit
+from quadawc.model.saturation import wrench_from_squared_speeds
 
 __all__ = ["UNCHANGED_TOLERANCE", "finish_allocation"]
 

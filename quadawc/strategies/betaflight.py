@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadawc._jit import jit
-from quadawc.saturation import saturate, squared_speeds_from_wrench
+from quadawc.model.saturation import saturate, squared_speeds_from_wrench
 from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, finish_allocation
 
 __all__ = [

@@ -6,8 +6,8 @@ speed to what the propeller can do.
 
 from __future__ import annotations
 
-from .._jit import inline_jit
-from ..saturation import inverse_mixer
+from quadawc._jit import inline_jit
+from quadawc.model.saturation import inverse_mixer
 
 __all__ = ["allocate"]
 

@@ -20,13 +20,13 @@ from typing import NamedTuple
 from numba import types
 from numba.extending import overload
 
-from .._jit import inline_jit, jit
-from ..awc import tuple4
-from ..saturation import wrench_from_squared_speeds
-from . import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
-from . import clip, dynamic, paper_static
-from .betaflight import BETAFLIGHT_WORK_SIZE, betaflight_allocate
-from .px4 import PX4_WORK_SIZE, px4_allocate
+from quadawc._jit import inline_jit, jit
+from quadawc.control.awc import tuple4
+from quadawc.model.saturation import wrench_from_squared_speeds
+from quadawc.strategies import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
+from quadawc.strategies import clip, dynamic, paper_static
+from quadawc.strategies.betaflight import BETAFLIGHT_WORK_SIZE, betaflight_allocate
+from quadawc.strategies.px4 import PX4_WORK_SIZE, px4_allocate
 
 __all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE"]
 
@@ -118,7 +118,7 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
     awc_gains : 4-tuple of float
         [K_A, K_a] (paper-static).
     awc_loop : 4-tuple of 4-tuples of float
-        :func:`quadawc.awc.loop_matrix` of them, row by row.
+        :func:`quadawc.control.awc.loop_matrix` of them, row by row.
     lower, upper : 4-tuples of float
         Squared speeds the propellers can reach in this step ((rad/s)^2).
     memory : 4-tuple of float
@@ -135,7 +135,7 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
         The channel limits of the static AWC's box deadzone (N, N m).
     reading : 3-tuple
         The static AWC's deadzone model, loop treatment (ints) and whether its box is that of
-        ``[lower, upper]`` (:func:`quadawc.awc.static_awc`).
+        ``[lower, upper]`` (:func:`quadawc.control.awc.static_awc`).
     previous : 4-tuple of float
         The last step's AWC term (the delayed loop's memory).
 

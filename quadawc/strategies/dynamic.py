@@ -19,7 +19,7 @@ discretised exactly over the control step h with Dz held:
 
     x_aw <- exp(-Lambda h) x_aw - (1 - exp(-Lambda h)) Lambda^-1 B Dz.
 
-The design LMI of MRAW (quadawc.design.design_dynamic_awc) is, for A = 0, only
+The design LMI of MRAW (quadawc.design.lmis.design_dynamic_awc) is, for A = 0, only
 non-strictly feasible, like the paper's (20) and (36): see docs/dynamic_awc.md.
 """
 
@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import math
 
-from .._jit import inline_jit, jit
-from ..awc import box_deadzone
-from ..saturation import inverse_mixer, mixer
+from quadawc._jit import inline_jit, jit
+from quadawc.control.awc import box_deadzone
+from quadawc.model.saturation import inverse_mixer, mixer
 
 __all__ = ["allocate", "update", "input_gains", "lost_wrench"]
 

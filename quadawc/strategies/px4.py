@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadawc._jit import inline_jit, jit
-from quadawc.saturation import squared_speeds_from_wrench
+from quadawc.model.saturation import squared_speeds_from_wrench
 from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, finish_allocation
 
 __all__ = [

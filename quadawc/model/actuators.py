@@ -1,0 +1,56 @@
+"""Propeller dynamics: a first-order motor lag and a rate limit (the paper's future work).
+
+The paper's propellers follow their command at once, within ``[0, w_max]``. A real motor
+lags (time constant tau_m) and cannot change speed faster than w'_max. Over a step of
+length h with the command w_c held, quadawc moves each propeller speed by the exact
+solution of the lag, w + (w_c - w)(1 - exp(-h / tau_m)), limits the change to
++-w'_max h, and keeps the result in ``[0, w_max]``. With tau_m = 0 and no rate limit this
+is the paper's instantaneous propeller.
+"""
+
+from __future__ import annotations
+
+import math
+
+from quadawc._jit import inline_jit
+
+__all__ = ["motor_step", "reachable_squared_speeds", "has_motor_dynamics"]
+
+
+@inline_jit
+def has_motor_dynamics(vehicle):
+    """Whether the propellers lag or are rate limited."""
+    return vehicle.motor_time_constant > 0.0 or math.isfinite(vehicle.max_propeller_acceleration)
+
+
+@inline_jit
+def motor_step(speeds, target, vehicle, step):
+    """Advance the propeller speeds (rad/s, in place) towards ``target`` over ``step`` seconds."""
+    w_max = math.sqrt(vehicle.max_squared_speed)
+    tau = vehicle.motor_time_constant
+    follow = 1.0 if tau <= 0.0 else -math.expm1(-step / tau)
+    limit = vehicle.max_propeller_acceleration * step
+    for i in range(4):
+        change = (target[i] - speeds[i]) * follow
+        if change > limit:
+            change = limit
+        elif change < -limit:
+            change = -limit
+        speeds[i] = min(max(speeds[i] + change, 0.0), w_max)
+    return speeds
+
+
+@inline_jit
+def reachable_squared_speeds(speeds, vehicle, step, lower, upper):
+    """Bounds of the squared speeds the propellers can reach within ``step`` under the rate limit.
+
+    ``[max(0, w - w'_max h)^2, min(w_max, w + w'_max h)^2]`` per propeller ((rad/s)^2);
+    ``[0, w_max^2]`` without a rate limit.
+    """
+    w_max = math.sqrt(vehicle.max_squared_speed)
+    limit = vehicle.max_propeller_acceleration * step
+    for i in range(4):
+        lo = max(speeds[i] - limit, 0.0)
+        hi = min(speeds[i] + limit, w_max)
+        lower[i] = lo * lo
+        upper[i] = hi * hi

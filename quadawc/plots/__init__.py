@@ -1,0 +1,1 @@
+"""Figures of flights and campaigns (Matplotlib, without touching global state): :mod:`.figures`."""

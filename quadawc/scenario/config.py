@@ -1,0 +1,264 @@
+"""Scenario files: TOML in, frozen :class:`~quadawc.scenario.scenario.Scenario` out, with exact errors.
+
+A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
+``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``awc_deadzone``
+(``"box"`` or ``"propeller"``), ``awc_loop`` (``"exact"``, ``"delayed"`` or ``"open"``),
+``awc_box_limits`` (4 numbers), ``start_m``,
+``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
+``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
+AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
+by the LMIs: :func:`quadawc.design.lmis.saturation_designed_gains`), ``[[obstacles]]`` (each with
+``type = "sphere" | "box" | "cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
+keys are the fields of the matching dataclass; ``examples/paper.toml`` shows them all.
+
+Every problem — a missing file, invalid TOML, an unknown key, a wrong type, a value out
+of range, a start inside an obstacle — raises :class:`ConfigError` whose message names
+the file and the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+from quadawc.scenario.scenario import AWC_DEADZONES, Gains, Guidance, Scenario, Simulation, paper_case
+from quadawc.validate import choice
+from quadawc.model.sensor import Sensor
+from quadawc.model.vehicle import Vehicle
+from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
+from quadawc.model.world import Box, Cylinder, Sphere
+
+__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict"]
+
+
+#: The largest scenario or sweep file read (bytes).
+MAX_FILE_BYTES = 16 * 1024**2
+
+
+class ConfigError(ValueError):
+    """A scenario file that cannot be used; the message names the file and the field."""
+
+
+_TABLES = {"vehicle": Vehicle, "gains": Gains, "guidance": Guidance, "sensor": Sensor, "simulation": Simulation}
+_OBSTACLES = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
+_WINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
+          "dryden": DrydenTurbulence}
+_TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
+              "destination_m", "obstacles", "wind", *_TABLES}
+
+
+def _type_name(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
+            dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _convert(value: Any, annotation: Any, where: str) -> Any:
+    """Check ``value`` against a field's type and convert TOML arrays to tuples."""
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):  # an optional field: TOML has no null, so the value is given
+        inner = [a for a in typing.get_args(annotation) if a is not type(None)]
+        if len(inner) == 1:
+            return _convert(value, inner[0], where)
+    if annotation is float:
+        if not _is_number(value):
+            raise ConfigError(f"{where}: expected a number, got {_type_name(value)} {value!r}")
+        return float(value)
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {_type_name(value)} {value!r}")
+        return value
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {_type_name(value)} {value!r}")
+        return value
+    if annotation is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {_type_name(value)} {value!r}")
+        return value
+    if origin is tuple:
+        items = typing.get_args(annotation)
+        if not isinstance(value, list):
+            raise ConfigError(f"{where}: expected an array of {len(items)} numbers, got {_type_name(value)} {value!r}")
+        if len(value) != len(items):
+            raise ConfigError(f"{where}: expected {len(items)} numbers, got {len(value)}")
+        return tuple(_convert(v, t, f"{where}[{i}]") for i, (v, t) in enumerate(zip(value, items)))
+    if annotation is tuple:  # a 3x3 gain: a number, 3 numbers or 3 rows of 3
+        if _is_number(value):
+            return float(value)
+        if isinstance(value, list) and all(_is_number(v) for v in value):
+            return tuple(float(v) for v in value)
+        if isinstance(value, list) and all(isinstance(r, list) and all(_is_number(v) for v in r) for r in value):
+            return tuple(tuple(float(v) for v in r) for r in value)
+        raise ConfigError(f"{where}: expected a number, 3 numbers or a 3x3 array, got {value!r}")
+    raise ConfigError(f"{where}: unsupported field type {annotation!r}")  # pragma: no cover
+
+
+def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any:
+    """Construct dataclass ``cls`` from a TOML table, naming ``where`` in every error."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: expected a table, got {_type_name(table)} {table!r}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for key, value in table.items():
+        if key in skip:
+            continue
+        if key not in names:
+            raise ConfigError(f"{where}: unknown key {key!r}; expected one of {', '.join(names)}")
+        kwargs[key] = _convert(value, hints[key], f"{where}.{key}")
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (ValueError, TypeError) as error:
+        raise ConfigError(f"{where}.{error}" if str(error).split(":")[0] in names else f"{where}: {error}") from None
+
+
+def _build_list(items: Any, kinds: dict[str, type], where: str, extra=None) -> tuple:
+    if not isinstance(items, list):
+        raise ConfigError(f"{where}: expected an array of tables ([[{where.split(': ')[-1]}]]), got {_type_name(items)}")
+    built = []
+    for i, item in enumerate(items):
+        here = f"{where}[{i}]"
+        if not isinstance(item, dict):
+            raise ConfigError(f"{here}: expected a table, got {_type_name(item)} {item!r}")
+        kind = item.get("type")
+        if not isinstance(kind, str) or kind not in kinds:
+            raise ConfigError(f"{here}.type: expected one of {', '.join(map(repr, kinds))}, got {kind!r}")
+        table = dict(item)
+        if extra is not None:
+            table = extra(kind, table, here)
+        built.append(_build(kinds[kind], table, here, skip=("type",)))
+    return tuple(built)
+
+
+def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML ``data``; errors name ``source`` and the field."""
+    prefix = f"{source}: "
+    try:
+        return _scenario(data, prefix)
+    except ConfigError as error:
+        message = str(error)
+        raise ConfigError(message if message.startswith(prefix) else prefix + message) from None
+
+
+def _scenario(data: dict, prefix: str) -> Scenario:
+    for key in data:
+        if key not in _TOP_LEVEL:
+            raise ConfigError(f"{prefix}unknown key {key!r}; expected one of {', '.join(sorted(_TOP_LEVEL))}")
+    parts: dict[str, Any] = {}
+    for key, cls in _TABLES.items():
+        if key in data and not (key == "gains" and data[key] == "design"):
+            parts[key] = _build(cls, data[key], key)
+    vehicle = parts.get("vehicle", Vehicle())
+    if data.get("gains") == "design":
+        # K_A, K_a chosen from the coupled saturation for this vehicle and the scenario's AWC
+        # deadzone, certified by the LMIs of Theorems 3.1 and 3.2.
+        from quadawc.design.lmis import DesignError, saturation_designed_gains
+
+        deadzone = choice("awc_deadzone", data.get("awc_deadzone", "box"), AWC_DEADZONES, error=ConfigError)
+        try:
+            parts["gains"], _, _ = saturation_designed_gains(vehicle, deadzone)
+        except (DesignError, ValueError) as error:
+            raise ConfigError(f"gains = \"design\": {error}") from None
+
+    def gust_magnitude(kind: str, table: dict, here: str) -> dict:
+        # A gust may be given as a multiple of one propeller's maximum thrust, as the paper does.
+        if kind in ("rectangular_gust", "one_minus_cosine") and "magnitude_propeller_thrusts" in table:
+            if "magnitude_n" in table:
+                raise ConfigError(f"{here}: give magnitude_n or magnitude_propeller_thrusts, not both")
+            fraction = _convert(table.pop("magnitude_propeller_thrusts"), float, f"{here}.magnitude_propeller_thrusts")
+            table["magnitude_n"] = fraction * vehicle.max_propeller_thrust_n
+        return table
+
+    if "obstacles" in data:
+        parts["obstacles"] = _build_list(data["obstacles"], _OBSTACLES, "obstacles")
+    if "wind" in data:
+        parts["wind"] = _build_list(data["wind"], _WINDS, "wind", gust_magnitude)
+    for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),
+                            ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
+                            ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float])):
+        if key in data:
+            parts[key] = _convert(data[key], annotation, key)
+    if "case" in data:
+        case = data["case"]
+        try:
+            chosen = paper_case(case)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+        implied = {"saturation": chosen.saturation, "strategy": chosen.strategy}
+        for key, value in implied.items():
+            if key in parts and parts[key] != value and not (key == "strategy" and case == 1):
+                raise ConfigError(f"{key}: {parts[key]!r} contradicts case = {case}")
+            parts.setdefault(key, value)
+    try:
+        return Scenario(**parts)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+
+
+def read_toml(path: str | Path, error: type[ValueError] = ConfigError) -> tuple[dict, str]:
+    """Parsed TOML and its text; a missing, unreadable or invalid file raises ``error`` naming it."""
+    path = Path(path)
+    try:
+        if path.exists() and not path.is_dir() and not path.is_file():  # /dev/zero, a FIFO: never read them whole
+            raise error(f"{path}: not a regular file, expected a TOML file")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise error(f"{path}: larger than {MAX_FILE_BYTES // 1024**2} MiB, not a scenario or sweep file")
+        text = data.decode("utf-8")
+    except FileNotFoundError:
+        raise error(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a directory, expected a TOML file") from None
+    except (OSError, UnicodeDecodeError) as problem:
+        raise error(f"{path}: cannot read: {problem}") from None
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as problem:
+        raise error(f"{path}: invalid TOML: {problem}") from None
+    except RecursionError:
+        raise error(f"{path}: invalid TOML: arrays or tables nested too deeply") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario TOML file.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not valid TOML, or any field is unknown, of the wrong
+        type or out of range; the message names the file and the field.
+    """
+    data, _ = read_toml(path)
+    if not data:
+        raise ConfigError(f"{path}: no keys: a scenario file says at least what it changes of the defaults "
+                          "(examples/paper.toml shows every key)")
+    return scenario_from_dict(data, str(path))
+
+
+def load_vehicle(path: str | Path) -> Vehicle:
+    """Read a :class:`Vehicle` from the ``[vehicle]`` table of a TOML file (other tables are ignored).
+
+    Raises
+    ------
+    ConfigError
+        As :func:`load_scenario`.
+    """
+    path = Path(path)
+    data, _ = read_toml(path)
+    if "vehicle" not in data:
+        raise ConfigError(f"{path}: no [vehicle] table")
+    try:
+        return _build(Vehicle, data["vehicle"], "vehicle")
+    except ConfigError as error:
+        raise ConfigError(f"{path}: {error}") from None

@@ -1,0 +1,357 @@
+"""Scenarios: everything that defines one flight, as frozen dataclasses (SI units).
+
+A :class:`Scenario` holds the vehicle, the gains, the guidance, the sensor, the world,
+the wind, the mission and the simulation settings. Variants are made with
+:func:`dataclasses.replace`. The paper's scenario is :func:`quadawc.scenario.paper.paper`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Union
+
+import numpy as np
+
+from quadawc.control.awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, vehicle_box
+from quadawc.model.sensor import Sensor
+from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, positive, vector, within
+from quadawc.strategies import STRATEGIES as _STRATEGIES
+from quadawc.model.vehicle import Vehicle
+from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
+from quadawc.model.world import Box, Cylinder, Obstacle, Sphere, encode_world, signed_distance
+
+__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
+           "PaperCase", "PAPER_CASES", "paper_case"]
+
+#: Saturation-handling strategies available to a run (with ``saturation=True``).
+STRATEGIES = tuple(_STRATEGIES)
+#: The AWC's deadzone models and loop treatments (``Scenario.awc_deadzone``, ``Scenario.awc_loop``).
+AWC_DEADZONES = tuple(_DEADZONES)
+AWC_LOOPS = tuple(_LOOPS)
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """One of the paper's three cases (Section 4): what saturates, and what handles it."""
+
+    number: int
+    name: str
+    saturation: bool  # whether the propellers saturate
+    strategy: str  # the saturation handling (Case 1: the scenario's default, which nothing exercises)
+
+
+#: The one table of the paper's cases, read by :func:`quadawc.scenario.paper.paper`, scenario
+#: files' ``case`` key, sweep specs and :attr:`Scenario.case`.
+PAPER_CASES = {
+    1: PaperCase(1, "no saturation", False, "paper-static"),
+    2: PaperCase(2, "saturation, no AWC", True, "clip"),
+    3: PaperCase(3, "saturation with AWC", True, "paper-static"),
+}
+
+
+def paper_case(case) -> PaperCase:
+    """The :class:`PaperCase` numbered ``case``; a ValueError names what was given otherwise."""
+    if isinstance(case, bool) or case not in PAPER_CASES:
+        raise ValueError(f"case: expected 1, 2 or 3, got {case!r}")
+    return PAPER_CASES[case]
+
+WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
+
+
+def _matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
+    """A 3x3 gain from a scalar (times I), 3 diagonal entries, or a 3x3 nested sequence."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
+    if array.ndim == 0:
+        array = float(array) * np.eye(3)
+    elif array.shape == (3,):
+        array = np.diag(array)
+    if array.shape != (3, 3) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+    return tuple(tuple(float(v) for v in row) for row in array)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller and AWC gains, eqs. (11), (12), (33), (49); defaults are the paper's.
+
+    Parameters
+    ----------
+    k_omega : 3x3
+        K_omega of (11) (N m s/rad); a scalar or 3 numbers give a diagonal matrix.
+    k_a : 3 numbers
+        Diagonal of the attitude AWC gain K_a of (11) (dimensionless).
+    k_w : float
+        K_W of (12) (1/s).
+    k_A : float
+        Thrust AWC gain K_A of (12) (dimensionless).
+    k_gamma : 3x3
+        K_Gamma of (33) (1/s).
+    k_u, k_v : float
+        K_U, K_V of (49) (1/s).
+    derivative_time_constant_s : float
+        Time constant tau_d of the filtered differentiator that gives Gamma_d' and
+        omega_d' (s); see :mod:`quadawc.control.laws`.
+    dynamic_awc_rates : 4 floats
+        Lambda of the dynamic AWC (strategy "dynamic"): the rates (1/s) at which the AW
+        state of W and omega1..3 is recovered.
+    """
+
+    k_omega: tuple = ((0.8915, 0.0, 0.0), (0.0, 0.8915, 0.0), (0.0, 0.0, 0.8915))
+    k_a: tuple[float, float, float] = (7.0, 7.0, 7.0)
+    k_w: float = 0.9019
+    k_A: float = 1.0
+    k_gamma: tuple = ((4.0, 0.0, 0.0), (0.0, 4.0, 0.0), (0.0, 0.0, 4.0))
+    k_u: float = 2.0
+    k_v: float = 2.0
+    derivative_time_constant_s: float = 0.005
+    dynamic_awc_rates: tuple[float, float, float, float] = (5.0, 25.0, 25.0, 25.0)
+
+    def __post_init__(self) -> None:
+        rates = vector("dynamic_awc_rates", self.dynamic_awc_rates, 4)
+        if any(r <= 0 for r in rates):
+            raise ValueError(f"dynamic_awc_rates: must all be positive, got {list(rates)}")
+        object.__setattr__(self, "dynamic_awc_rates", rates)
+        object.__setattr__(self, "k_omega", _matrix3("k_omega", self.k_omega))
+        object.__setattr__(self, "k_gamma", _matrix3("k_gamma", self.k_gamma))
+        if isinstance(self.k_a, (int, float)) and not isinstance(self.k_a, bool):
+            object.__setattr__(self, "k_a", (float(self.k_a),) * 3)
+        k_a = vector("k_a", self.k_a, 3)
+        for v in k_a:
+            if v < 0:
+                raise ValueError(f"k_a: must be >= 0, got {list(k_a)}")
+        object.__setattr__(self, "k_a", k_a)
+        for name in ("k_w", "k_u", "k_v", "derivative_time_constant_s"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, "k_A", non_negative("k_A", self.k_A))
+        for name, values in (("k_A", (self.k_A,)), ("k_a", k_a)):
+            within(name, max(values), LIMITS.awc_gain, "(largest AWC gain)",
+                   "larger gains make the AWC's algebraic loop ill-conditioned (see quadawc.validate.Limits)")
+
+
+@dataclass(frozen=True)
+class Guidance:
+    """Guidance parameters, eqs. (53)-(58); defaults are the paper's (Section 4).
+
+    Parameters
+    ----------
+    inner_semi_axes_m, outer_semi_axes_m : 3 floats
+        (a, b, c) of the ellipsoids E_i and E_o along b1, b2, b3 (m).
+    desired_speed_m_s : float
+        s_d (m/s).
+    stopping_distance_m : float
+        d_s (m).
+    max_potential_m_s : float
+        U_max (m/s).
+    filter_poles : 4 floats
+        Poles of the low-pass filter (57) (1/s), all -10 in the paper.
+    rate_hz : float
+        Rate at which the velocity command X_c is recomputed (Hz).
+    """
+
+    inner_semi_axes_m: tuple[float, float, float] = (0.85, 0.7, 0.35)
+    outer_semi_axes_m: tuple[float, float, float] = (1.65, 1.15, 0.85)
+    desired_speed_m_s: float = 2.9
+    stopping_distance_m: float = 2.9
+    max_potential_m_s: float = 5.8
+    filter_poles: tuple[float, float, float, float] = (-10.0, -10.0, -10.0, -10.0)
+    rate_hz: float = 100.0
+
+    def __post_init__(self) -> None:
+        inner = vector("inner_semi_axes_m", self.inner_semi_axes_m, 3)
+        outer = vector("outer_semi_axes_m", self.outer_semi_axes_m, 3)
+        for name, axes in (("inner_semi_axes_m", inner), ("outer_semi_axes_m", outer)):
+            for v in axes:
+                positive(name, v)
+        if not all(o > i for o, i in zip(outer, inner)):
+            raise ValueError(f"outer_semi_axes_m: each must exceed the inner one, got {list(outer)} vs {list(inner)}")
+        object.__setattr__(self, "inner_semi_axes_m", inner)
+        object.__setattr__(self, "outer_semi_axes_m", outer)
+        for name in ("desired_speed_m_s", "stopping_distance_m", "max_potential_m_s", "rate_hz"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        poles = vector("filter_poles", self.filter_poles, 4)
+        if any(p >= 0 for p in poles):
+            raise ValueError(f"filter_poles: must all be negative, got {list(poles)}")
+        object.__setattr__(self, "filter_poles", poles)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Numerical settings of a run.
+
+    Parameters
+    ----------
+    duration_s : float
+        Longest simulated time (s); the run ends earlier on arrival, collision, tip-over
+        or divergence.
+    control_rate_hz : float
+        Rate of the controller (Hz); the command is held between updates.
+    integration_substeps : int
+        RK4 steps per control period.
+    goal_tolerance_m : float
+        Distance to the destination that counts as arrival (m).
+    log_every : int
+        Keep every ``log_every``-th control step in the time series.
+    """
+
+    duration_s: float = 15.0
+    control_rate_hz: float = 1000.0
+    integration_substeps: int = 1
+    goal_tolerance_m: float = 0.05
+    log_every: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("duration_s", "control_rate_hz", "goal_tolerance_m"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in ("integration_substeps", "log_every"):
+            object.__setattr__(self, name, integer(name, getattr(self, name), minimum=1))
+        within("integration_substeps", self.integration_substeps, LIMITS.substeps, "RK4 steps per control step",
+               "raise control_rate_hz instead")
+        steps = self.duration_s * self.control_rate_hz * self.integration_substeps  # a float: 1e308 s may not overflow
+        within("duration_s", steps, LIMITS.integration_steps,
+               "integration steps (duration_s x control_rate_hz x integration_substeps)",
+               "shorten the flight or lower control_rate_hz or integration_substeps")
+
+    @property
+    def control_step_s(self) -> float:
+        """Control period h (s)."""
+        return 1.0 / self.control_rate_hz
+
+    def steps_per(self, rate_hz: float, name: str) -> int:
+        """Control steps per period of a task that runs at ``rate_hz``; it must divide evenly."""
+        ratio = self.control_rate_hz / rate_hz
+        if not ratio <= 2**53:  # an update interval no step counter can hold
+            raise ValueError(f"{name}: {rate_hz} Hz is too slow: one update every {ratio:.3g} control steps")
+        steps = int(round(ratio))
+        if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+            raise ValueError(
+                f"{name}: {rate_hz} Hz does not divide the control rate {self.control_rate_hz} Hz evenly"
+            )
+        return steps
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One flight: vehicle, control, guidance, sensing, world, wind and mission.
+
+    Parameters
+    ----------
+    name : str
+    vehicle : Vehicle
+    gains : Gains
+    guidance : Guidance
+    sensor : Sensor
+    obstacles : tuple of Sphere, Box, Cylinder
+        Solids in I, unknown to the vehicle except through its sensor.
+    wind : tuple of wind models
+        Forces that add up (see :mod:`quadawc.model.wind`).
+    start_m, destination_m : 3 floats
+        Start (at rest, level) and destination in I (m, k down).
+    saturation : bool
+        Whether the propellers saturate (False: the commanded wrench acts, Case 1).
+    strategy : str
+        Saturation handling when ``saturation``: "clip" (Case 2), "paper-static" (Case 3), or
+        another of :data:`STRATEGIES`.
+    awc_deadzone : {"box", "propeller"}
+        What the static AWC takes as the saturation (``paper-static``, ``paper-static-rate``,
+        ``dynamic``; see :mod:`quadawc.control.awc`): "box", fixed channel limits derived from w_max,
+        T in [0, 4 k w_max^2], |tau_1|, |tau_2| <= 2 k l w_max^2, |tau_3| <= 2 b w_max^2, as
+        the paper's theory (eqs. (1)-(2), (59)-(62), Figures 3-4) draws them; "propeller",
+        the coupled deadzone of the per-propeller saturation (63)-(64), as Remark 4.2 reads.
+        The vehicle is saturated per propeller either way. For ``dynamic`` it is the deadzone
+        that drives the anti-windup model (the lost wrench through the propellers, or
+        Dz_box of the command). Other strategies ignore it.
+    awc_loop : {"exact", "delayed", "open"}
+        How ``paper-static`` and ``paper-static-rate`` treat the algebraic loop
+        u_A = -K Dz(u_nom + u_A): solved exactly (Remark 4.1), broken by a one-step memory
+        (u_A of the previous control step inside Dz), or left open (u_A = -K Dz(u_nom)).
+        Other strategies have no such loop and ignore it.
+    awc_box_limits : 4 floats or None
+        [T_max, tau1_max, tau2_max, tau3_max] (N, N m, N m, N m) of the box deadzone, in
+        place of the ones derived from the vehicle: T in [0, T_max], |tau_i| <= tau_i_max.
+        None (default): derived from the vehicle (and, for ``paper-static-rate``, narrowed
+        each step to what the propellers can reach; a given box is used as it is).
+    simulation : Simulation
+    """
+
+    name: str = "scenario"
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    gains: Gains = field(default_factory=Gains)
+    guidance: Guidance = field(default_factory=Guidance)
+    sensor: Sensor = field(default_factory=Sensor)
+    obstacles: tuple[Obstacle, ...] = ()
+    wind: tuple[WindModel, ...] = ()
+    start_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    destination_m: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    saturation: bool = True
+    strategy: str = "paper-static"
+    awc_deadzone: str = "box"
+    awc_loop: str = "exact"
+    awc_box_limits: tuple[float, float, float, float] | None = None
+    simulation: Simulation = field(default_factory=Simulation)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not 0 < len(self.name) <= 200 or not self.name.isprintable():
+            raise ValueError(f"name: expected 1 to 200 printable characters, got {str(self.name)[:60]!r}"
+                             + ("..." if len(str(self.name)) > 60 else ""))
+        object.__setattr__(self, "start_m", vector("start_m", self.start_m, 3))
+        object.__setattr__(self, "destination_m", vector("destination_m", self.destination_m, 3))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        object.__setattr__(self, "wind", tuple(self.wind))
+        for i, obstacle in enumerate(self.obstacles):
+            if not isinstance(obstacle, (Sphere, Box, Cylinder)):
+                raise ValueError(f"obstacles[{i}]: expected a Sphere, Box or Cylinder, got {obstacle!r}")
+        for i, model in enumerate(self.wind):
+            if not hasattr(model, "encode"):
+                raise ValueError(f"wind[{i}]: expected a wind model, got {model!r}")
+        boolean("saturation", self.saturation)
+        choice("strategy", self.strategy, STRATEGIES)
+        choice("awc_deadzone", self.awc_deadzone, AWC_DEADZONES)
+        choice("awc_loop", self.awc_loop, AWC_LOOPS)
+        if self.awc_box_limits is not None:
+            limits = vector("awc_box_limits", self.awc_box_limits, 4)
+            if any(v <= 0 for v in limits):
+                raise ValueError(f"awc_box_limits: must all be positive (T_max, tau1_max, tau2_max, tau3_max in N and "
+                                 f"N m), got {list(limits)}")
+            object.__setattr__(self, "awc_box_limits", limits)
+        world = encode_world(self.obstacles)
+        for name in ("start_m", "destination_m"):
+            point = np.array(getattr(self, name))
+            for i in range(world.shape[0]):
+                clearance = signed_distance(point[0], point[1], point[2], world, i)
+                if clearance < self.vehicle.radius_m:
+                    kind = type(self.obstacles[i]).__name__.lower()
+                    raise ValueError(
+                        f"{name}: {list(getattr(self, name))} lies inside obstacle {i} ({kind}) or within the vehicle "
+                        f"radius {self.vehicle.radius_m} m of it"
+                    )
+        # Rates must divide the control rate: checked here so that a bad scenario fails early.
+        self.simulation.steps_per(self.sensor.rate_hz, "sensor.rate_hz")
+        self.simulation.steps_per(self.guidance.rate_hz, "guidance.rate_hz")
+        for i, model in enumerate(self.wind):
+            if hasattr(model, "sample_count"):  # a sampled model tabulates the whole flight
+                within(f"wind[{i}]", model.sample_count(self.simulation.duration_s), LIMITS.wind_samples,
+                       "samples (simulation.duration_s x sample_rate_hz)", "lower sample_rate_hz or the duration")
+
+    def awc_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(lower, upper) channel limits of the box deadzone, [T, tau1, tau2, tau3] (N, N m).
+
+        ``awc_box_limits`` if given, else each channel's range over the propellers' box
+        [0, w_max^2] (:func:`quadawc.control.awc.vehicle_box`).
+        """
+        if self.awc_box_limits is not None:
+            t, r, p, y = self.awc_box_limits
+            return (0.0, -r, -p, -y), (t, r, p, y)
+        return vehicle_box(self.vehicle)
+
+    @property
+    def case(self) -> int | None:
+        """The paper's case number this scenario corresponds to (1, 2, 3), or None."""
+        if not self.saturation:
+            return 1
+        return next((c.number for c in PAPER_CASES.values() if c.saturation and c.strategy == self.strategy), None)

@@ -1,0 +1,130 @@
+"""The entry points: :func:`simulate` for one flight, :func:`simulate_batch` for many.
+
+Both pack each scenario into the compiled kernel's arguments
+(:func:`quadawc.sim.kernel.pack`) and fly it with :func:`quadawc.sim.kernel.run_kernel`,
+which releases the GIL: a batch runs its flights on a pool of Python threads, one per
+core, which take the next flight as they free up (flights end at different times). A
+single flight and a batched one go through the same compiled function, so a batched run
+equals the loop of single runs bit for bit, and a flight that diverges or collides ends
+alone. Each flight's arrays are its own, so no reference count is shared between threads.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from typing import Callable, Sequence
+
+import numpy as np
+
+from quadawc.scenario.scenario import Scenario
+from quadawc.validate import LIMITS, integer, within
+from quadawc.sim.kernel import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, log_bytes, pack, run_kernel
+
+__all__ = ["simulate", "simulate_batch", "AwcResidualWarning"]
+
+
+class AwcResidualWarning(RuntimeWarning):
+    """A flight whose exact AWC loop was not solved to :attr:`quadawc.validate.Limits.awc_residual_n`."""
+
+
+def _fly(scenario: Scenario, log) -> Result:
+    """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
+    log_every, logging = _resolve_log(scenario, log)
+    within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
+           "log every k-th step (log=k, simulation.log_every) or log='summary'")
+    args = pack(scenario, log_every)  # ..., settings, strategy family
+    settings = args[-2]
+    data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
+    metrics = np.empty(N_METRICS)
+    from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
+
+    first = warmup.before_first_run(args[-1])
+    run_kernel(*args, data, metrics)
+    if first:
+        warmup.after_first_run(args[-1])
+    if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
+            and not metrics[M_RESIDUAL] <= LIMITS.awc_residual_n):
+        warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {metrics[M_RESIDUAL]:.3g} N only "
+                      f"(more than {LIMITS.awc_residual_n:g} N): the run's AWC terms are not the loop's solution",
+                      AwcResidualWarning, stacklevel=3)
+    rows = int(metrics[M_ROWS])
+    # A flight that ended early keeps only the rows it wrote, not the room for its duration.
+    data = data[:rows].copy() if rows < data.shape[0] else data
+    return Result.from_kernel(scenario, metrics, data)
+
+
+def simulate_batch(
+    scenarios: Sequence[Scenario],
+    *,
+    log="summary",
+    workers: int | None = None,
+    chunk_size: int = 512,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Result]:
+    """Fly many independent scenarios at once, on all cores; results in the given order.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        They may differ in anything (vehicle, gains, wind, world, sensor, strategy, duration).
+    log : {"summary", "full"} or int or None
+        "summary" (default) keeps only each run's summary metrics, so that 10,000 flights
+        fit in little memory; "full" every control step; an integer k every k-th step;
+        None each scenario's own ``log_every``.
+    workers : int, optional
+        Threads to use (default: one per core).
+    chunk_size : int
+        Scenarios between two calls of ``progress(done, total)``.
+
+    Returns
+    -------
+    list of Result
+        ``simulate_batch(s)[i]`` equals ``simulate(s[i], log=...)``.
+    """
+    scenarios = list(scenarios)
+    for i, scenario in enumerate(scenarios):
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenarios[{i}]: expected a Scenario, got {type(scenario).__name__}")
+    integer("chunk_size", chunk_size, minimum=1)
+    workers = (os.cpu_count() or 1) if workers is None else integer("workers", workers, minimum=1)
+    if not scenarios:
+        return []
+    _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
+    within("log", sum(log_bytes(s, log) for s in scenarios), LIMITS.log_bytes_per_batch,
+           f"bytes of time series for {len(scenarios)} flights", "log every k-th step or log='summary'")
+    results: list[Result] = []
+    threads = min(workers, len(scenarios))
+    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="quadawc") if threads > 1 else None
+    try:
+        for start in range(0, len(scenarios), chunk_size):
+            chunk = scenarios[start:start + chunk_size]
+            if pool is None:
+                results.extend(_fly(scenario, log) for scenario in chunk)
+            else:
+                results.extend(pool.map(_fly, chunk, [log] * len(chunk)))
+            if progress is not None:
+                progress(len(results), len(scenarios))
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return results
+
+
+def simulate(scenario: Scenario, *, log=None) -> Result:
+    """Fly ``scenario`` and return its :class:`~quadawc.sim.kernel.Result`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    log : {None, "full", "summary"} or int, optional
+        What to keep of the time series: the scenario's ``log_every`` (None), every control
+        step ("full"), every k-th step (an integer), or only the summary metrics ("summary").
+
+    The run ends on arrival, collision, tip-over, divergence or at the scenario's duration;
+    the result says which, and holds the time series up to that moment.
+    """
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+    return _fly(scenario, log)
