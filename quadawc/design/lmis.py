@@ -98,6 +98,12 @@ _SOLVER_DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
     # 1e-8 is kept (tighter makes it "inaccurate" on LMIs without an interior point).
     "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9},
 }
+#: Options of one more solve when the first ends "optimal_inaccurate" with the defaults: Clarabel
+#: (0.11) stalls short of its 1e-8 gap on some faces of the non-strict LMIs and reaches 1e-7. The
+#: answer is certified with NumPy like any other.
+_SOLVER_RETRY_OPTIONS: dict[str, dict[str, Any]] = {
+    "CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7},
+}
 _FARKAS_RESIDUAL = 1e-6  # a Farkas certificate is accepted when ||residual||_1 <= this
 _SYMMETRY_TOL = 1e-9
 
@@ -450,7 +456,8 @@ def solve_lmi(
         CVXPY solver name, e.g. "CLARABEL" or "SCS".
     solver_options : mapping, optional
         Keyword arguments for the solver; they override the defaults (SCS:
-        eps_abs = eps_rel = 1e-9; Clarabel: its own).
+        eps_abs = eps_rel = 1e-9; Clarabel: its own, and when they end "optimal_inaccurate",
+        one more solve at 1e-7).
 
     Returns
     -------
@@ -495,13 +502,9 @@ def solve_lmi(
     options = dict(_SOLVER_DEFAULT_OPTIONS.get(name, {}))
     options.update(solver_options or {})
     start = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            # CVXPY warns on inaccurate solutions; the status is reported and never certified
-            warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=name, **options)
-    except cp.error.SolverError as exc:
-        raise SolverFailedError(f"solver {name} failed: {exc}".splitlines()[0]) from exc
+    _solve(problem, name, options)
+    if problem.status == cp.OPTIMAL_INACCURATE and not solver_options and name in _SOLVER_RETRY_OPTIONS:
+        _solve(problem, name, {**options, **_SOLVER_RETRY_OPTIONS[name]})
     wall = time.perf_counter() - start
     status = str(problem.status)
     solve_time = problem.solver_stats.solve_time if problem.solver_stats else None
@@ -890,6 +893,16 @@ def _objective(objective: Objective | str) -> Objective:
 def _rounding_tol(matrix: np.ndarray) -> float:
     """Eigenvalue tolerance at floating-point rounding level for ``matrix``."""
     return 100.0 * matrix.shape[0] * np.finfo(float).eps * max(1.0, float(np.linalg.norm(matrix, 2)))
+
+
+def _solve(problem: cp.Problem, name: str, options: Mapping[str, Any]) -> None:
+    try:
+        with warnings.catch_warnings():
+            # CVXPY warns on inaccurate solutions; the status is reported and never certified
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=name, **options)
+    except cp.error.SolverError as exc:
+        raise SolverFailedError(f"solver {name} failed: {exc}".splitlines()[0]) from exc
 
 
 def _solve_both(
