@@ -9,7 +9,7 @@ from quadawc import simulate
 from quadawc.analysis import compare
 from quadawc.analysis.compare import (DEFAULT_ENTRIES, _with_strategy, compare_strategies, format_layout_gusts, gust_sweep,
                              largest_gust)
-from quadawc.design.lmis import saturation_designed_gains
+from quadawc.design import saturation_designed_gains
 from quadawc.scenario.paper import paper
 
 

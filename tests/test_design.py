@@ -1,4 +1,4 @@
-"""Tests of quadawc.design.lmis: LMIs (20) and (36), their certificates, the gain family,
+"""Tests of quadawc.design: LMIs (20) and (36), their certificates, the gain family,
 the well-posedness of the AWC algebraic loop and the ``quadawc design`` entry point.
 
 Reference answers do not come from quadawc: a Lyapunov equation solved by hand, the
@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadawc.design.lmis import (
+from quadawc.design import (
     AttitudeDesign,
     DesignError,
     InfeasibleDesignError,
@@ -441,6 +441,15 @@ def test_designed_gains_make_the_loop_well_posed():
         assert len(loop_solutions(g, r, w2)) == 1
 
 
+def test_the_loop_gain_is_the_kernels_for_diagonal_gains():
+    # The well-posedness test takes G for any K; for a diagonal K it is the G the simulation's AWC solves with.
+    from quadawc.control.awc import loop_matrix
+
+    gains = np.array([1.0, 7.0, 3.0, 0.5])
+    _, details = loop_well_posed(Vehicle(), gains[0], gains[1:])
+    np.testing.assert_allclose(details.gain_matrix, loop_matrix(gains, np.empty((4, 4))), rtol=1e-12, atol=1e-12)
+
+
 def test_minors_are_the_principal_minors_of_i_plus_g():
     vehicle = Vehicle()
     k_a = np.array([[1.0, 2.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
@@ -541,7 +550,7 @@ def test_results_are_immutable():
 
 
 def test_dynamic_awc_lmi_is_only_non_strictly_feasible():
-    from quadawc.design.lmis import design_dynamic_awc
+    from quadawc.design import design_dynamic_awc
 
     result = design_dynamic_awc(Vehicle(), (5.0, 25.0, 25.0, 25.0))
     # Eigenvalues recomputed here: each channel's block [[2bx, x-bu],[*, -2u]] is singular.

@@ -20,7 +20,7 @@ import numpy as np
 
 from quadawc.sim.runner import simulate_batch
 from quadawc.scenario.scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
-from quadawc.sim.kernel import Result
+from quadawc.sim.result import Result
 from quadawc.strategies import STRATEGIES
 from quadawc.validate import LIMITS, number, within
 from quadawc.model.wind import RectangularGust
@@ -31,7 +31,7 @@ __all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust",
 
 #: The static AWC's readings compared by default beside the strategies: ``NAME:OPTION:...``
 #: with options a deadzone ("box", "propeller"), a loop ("exact", "delayed", "open") or
-#: "designed" (K_A, K_a from :func:`quadawc.design.lmis.saturation_designed_gains` for that deadzone).
+#: "designed" (K_A, K_a from :func:`quadawc.design.gains.saturation_designed_gains` for that deadzone).
 READING_VARIANTS = ("paper-static:box", "paper-static:propeller", "paper-static:box:designed",
                     "paper-static:propeller:designed")
 DEFAULT_ENTRIES = tuple(STRATEGIES) + READING_VARIANTS
@@ -39,7 +39,7 @@ DEFAULT_ENTRIES = tuple(STRATEGIES) + READING_VARIANTS
 
 @functools.lru_cache(maxsize=None)
 def _designed_gains(vehicle, deadzone: str, base):
-    from quadawc.design.lmis import saturation_designed_gains
+    from quadawc.design import saturation_designed_gains
 
     return saturation_designed_gains(vehicle, deadzone, base=base)[0]
 

@@ -47,7 +47,7 @@ from quadawc.model.saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
            "rows4", "box_limits", "vehicle_box", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES",
-           "LOOPS", "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP"]
+           "LOOPS", "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP", "general_loop_matrix"]
 
 #: The AWC's deadzone models (a scenario's ``awc_deadzone``), as the kernel's codes.
 PROPELLER_DEADZONE, BOX_DEADZONE = 0, 1
@@ -398,3 +398,14 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
     residual = max(abs(awc[0] + gains[0] * r[0]), abs(awc[1] + gains[1] * r[1]), abs(awc[2] + gains[2] * r[2]),
                    abs(awc[3] + gains[3] * r[3]), 0.0)
     return residual, awc, guess
+
+
+def general_loop_matrix(mixer: np.ndarray, gain: np.ndarray) -> np.ndarray:
+    """G = M^-1 K M in NumPy, for a (4, 4) wrench gain K that may couple the channels.
+
+    For a diagonal K = diag(K_A, K_a) this is :func:`loop_matrix`, where G = H' K H / 4 does
+    not depend on the vehicle; a coupled K (a non-diagonal K_a) needs the vehicle's mixer
+    M, eq. (64). The gain design's well-posedness test takes this form.
+    """
+    return np.linalg.solve(mixer, gain @ mixer)
+
