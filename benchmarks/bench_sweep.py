@@ -49,7 +49,7 @@ CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 if __name__ == "__main__":
-    from quadawc.campaign.sweep import read_results, run_sweep
+    from quadawc.campaign import read_results, run_sweep
     spec, out, executor, batch = ARGUMENTS
     summary = run_sweep(spec, out, executor=executor, dask_address="local" if executor == "dask" else None,
                         batch_size=batch, progress=False)

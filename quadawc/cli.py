@@ -40,7 +40,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     out = _output_folder(args.out)
     if args.design or args.solver is not None:
-        from quadawc.design.lmis import check_solver
+        from quadawc.design import check_solver
 
         check_solver(args.solver or "CLARABEL")  # before any flight
     if not (args.max_duration > 0 and args.max_duration < float("inf")):
@@ -80,14 +80,14 @@ def _designed(args: argparse.Namespace):
     """The gains of ``--design``: by case (saturation design, one per reading) or one set (the LMI objectives)."""
     solver = args.solver or "CLARABEL"
     if args.objective == "saturation":
-        from quadawc.design.lmis import saturation_designed_gains
+        from quadawc.design import saturation_designed_gains
 
         gains, parts = {}, []
         for case, reading in (("3-box", "box"), ("3-propeller", "propeller")):
             gains[case], description, _ = saturation_designed_gains(deadzone=reading, solver=solver)
             parts.append(description)
         return gains, "; ".join(parts)
-    from quadawc.design.lmis import designed_gains
+    from quadawc.design import designed_gains
 
     return designed_gains(objective=args.objective, solver=solver)
 
@@ -163,7 +163,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from quadawc.design.lmis import main_design
+    from quadawc.design import main_design
     from quadawc.model.vehicle import Vehicle
 
     vehicle = Vehicle()
@@ -172,8 +172,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
         vehicle = load_vehicle(args.vehicle)
     if args.awc_gains:
-        from quadawc.design.awc_gains import format_awc_design
-        from quadawc.design.lmis import saturation_designed_gains
+        from quadawc.design import format_awc_design, saturation_designed_gains
 
         readings = ("box", "propeller") if args.deadzone == "both" else (args.deadzone,)
         report = {}
@@ -201,7 +200,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from quadawc.campaign.sweep import SweepInterrupted, arrival_table, run_sweep
+    from quadawc.campaign.execute import SweepInterrupted, run_sweep
+    from quadawc.campaign.store import arrival_table
 
     executor = "dask" if args.dask is not None else "local"
     try:
@@ -228,7 +228,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _add_campaign_commands(subparsers) -> None:
     """``quadawc sweep`` and ``quadawc report`` (docs/sweep.md)."""
-    from quadawc.campaign.sweep import DEFAULT_BATCH_SIZE
+    from quadawc.campaign.execute import DEFAULT_BATCH_SIZE
 
     p = subparsers.add_parser("sweep", help="run a Monte Carlo campaign from a sweep TOML file (docs/sweep.md)",
                               description="Fly every run of a sweep specification into a results folder; running "

@@ -14,8 +14,8 @@ from typing import Iterable
 
 import numpy as np
 
-__all__ = ["number", "positive", "non_negative", "integer", "boolean", "vector", "choice", "LIMITS", "Limits",
-           "within"]
+__all__ = ["is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
+           "choice", "LIMITS", "Limits", "within"]
 
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
 
@@ -54,7 +54,8 @@ def within(name: str, size: float, limit: float, what: str, fix: str, *, error: 
         raise error(f"{name}: {size:.3g} {what}, more than the {limit:.3g} allowed; {fix}")
 
 
-def _is_number(value) -> bool:
+def is_number(value) -> bool:
+    """Whether ``value`` is a number: a Python or NumPy int or float, not a bool (finite or not)."""
     return isinstance(value, _NUMBER_TYPES) and not isinstance(value, (bool, np.bool_))
 
 
@@ -62,7 +63,7 @@ def number(name: str, value, *, minimum: float | None = None, strict: bool = Fal
            error: type[Exception] = ValueError) -> float:
     """``value`` as a float: a number (not a bool), finite unless ``finite`` is False, and at least
     ``minimum`` (greater than it with ``strict``)."""
-    if not _is_number(value):
+    if not is_number(value):
         raise error(f"{name}: expected a number, got {value!r}")
     value = float(value)
     if math.isnan(value):
@@ -74,16 +75,25 @@ def number(name: str, value, *, minimum: float | None = None, strict: bool = Fal
     return value
 
 
+def numbers(name: str, value, *, error: type[Exception] = ValueError) -> np.ndarray:
+    """A finite number or a non-empty (nested) array of them, as a float array of the same shape."""
+    array = np.asarray(value, dtype=object)
+    flat = array.ravel().tolist() if array.ndim else [value]
+    if not flat or not all(is_number(v) and math.isfinite(v) for v in flat):
+        raise error(f"{name}: expected a number or an array of numbers, got {value!r}")
+    return np.asarray(value, dtype=float)
+
+
 def positive(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number > 0, as a float."""
-    if not _is_number(value) or not math.isfinite(value) or not value > 0:
+    if not is_number(value) or not math.isfinite(value) or not value > 0:
         raise error(f"{name}: must be a positive number, got {value!r}")
     return float(value)
 
 
 def non_negative(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number >= 0, as a float."""
-    if not _is_number(value) or not math.isfinite(value) or not value >= 0:
+    if not is_number(value) or not math.isfinite(value) or not value >= 0:
         raise error(f"{name}: must be a number >= 0, got {value!r}")
     return float(value)
 
@@ -104,6 +114,13 @@ def boolean(name: str, value, *, error: type[Exception] = ValueError) -> bool:
     return value
 
 
+def string(name: str, value, *, error: type[Exception] = ValueError) -> str:
+    """A string."""
+    if not isinstance(value, str):
+        raise error(f"{name}: expected a string, got {value!r}")
+    return value
+
+
 def vector(name: str, value, size: int, *, error: type[Exception] = ValueError) -> tuple[float, ...]:
     """``size`` finite numbers, as a tuple of floats."""
     if isinstance(value, (str, bytes, dict)):
@@ -114,7 +131,7 @@ def vector(name: str, value, size: int, *, error: type[Exception] = ValueError) 
         raise error(f"{name}: expected {size} numbers, got {value!r}") from None
     if len(values) != size:
         raise error(f"{name}: expected {size} numbers, got {len(values)}: {list(values)!r}")
-    if not all(_is_number(v) and math.isfinite(v) for v in values):
+    if not all(is_number(v) and math.isfinite(v) for v in values):
         raise error(f"{name}: expected {size} finite numbers, got {list(values)!r}")
     return tuple(float(v) for v in values)
 

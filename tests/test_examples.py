@@ -5,7 +5,7 @@ from pathlib import Path
 
 from quadawc.design.awc_gains import design_awc_gains
 from quadawc.scenario.paper import PAPER_LAYOUTS
-from quadawc.campaign.sweep import expand, load_spec
+from quadawc.campaign import expand, load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

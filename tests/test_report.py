@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from quadawc.analysis.report import report, wilson_interval
-from quadawc.campaign.sweep import SweepError, expand, load_spec, read_results, run_sweep
+from quadawc.campaign import SweepError, expand, load_spec, read_results, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "sweep-gusts.toml"

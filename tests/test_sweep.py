@@ -15,7 +15,7 @@ import pytest
 
 from quadawc import Cylinder
 from quadawc.scenario.paper import paper
-from quadawc.campaign.sweep import (
+from quadawc.campaign import (
     SweepError,
     expand,
     load_spec,
@@ -425,12 +425,12 @@ log_every = 100
 
 CHILD = """
 import sys, time
-from quadawc.campaign import sweep
-write = sweep._Writer.write
+from quadawc.campaign import rows
+write = rows.PartWriter.write
 def slow_write(self, *args):
     write(self, *args)
     time.sleep({pause})
-sweep._Writer.write = slow_write
+rows.PartWriter.write = slow_write
 from quadawc.cli import main
 sys.exit(main(["sweep", sys.argv[1], "--out", sys.argv[2], "--batch-size", "{batch}"]))
 """

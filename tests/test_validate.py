@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from quadawc import Gains, Sensor, Vehicle
-from quadawc.validate import boolean, choice, integer, non_negative, number, positive, vector
+from quadawc.validate import boolean, choice, integer, is_number, non_negative, number, numbers, positive, string, vector
 
 
 class SpecError(ValueError):
@@ -49,6 +49,18 @@ def test_positive_non_negative_integer_boolean_vector_choice():
     assert choice("c", "box", ("box", "propeller")) == "box"
     with pytest.raises(ValueError, match="c: expected one of box, propeller, got 'boxes'"):
         choice("c", "boxes", ("box", "propeller"))
+
+
+def test_is_number_numbers_and_string():
+    assert is_number(1) and is_number(np.float32(2.5)) and is_number(math.inf) and not is_number(True)
+    assert not is_number(np.bool_(True)) and not is_number("1")
+    assert numbers("a", 2).shape == () and numbers("a", [[1, 2.5], [3, 4]]).tolist() == [[1.0, 2.5], [3.0, 4.0]]
+    for bad in ([], [1, True], [1, math.inf], "1", [[1, 2], [3]], {"a": 1}):
+        with pytest.raises(SpecError, match="a: expected a number or an array of numbers, got"):
+            numbers("a", bad, error=SpecError)
+    assert string("s", "x") == "x"
+    with pytest.raises(ValueError, match="s: expected a string, got 3"):
+        string("s", 3)
 
 
 @pytest.mark.parametrize("build, message", [

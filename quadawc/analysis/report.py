@@ -1,6 +1,6 @@
 """``quadawc report``: summary tables and figures of a sweep's results.
 
-:func:`report` reads a results folder written by :func:`quadawc.campaign.sweep.run_sweep` and writes
+:func:`report` reads a results folder written by :func:`quadawc.campaign.execute.run_sweep` and writes
 
 * ``summary.md`` and ``summary.json``: per strategy, the runs, the arrival rate with its
   95 % Wilson interval, the terminations, and the distributions (median, 10th and 90th
@@ -28,7 +28,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from quadawc.campaign.sweep import SweepError, read_campaign, read_results
+from quadawc.campaign.spec import SweepError
+from quadawc.campaign.store import read_campaign, read_results
 
 __all__ = ["report", "wilson_interval"]
 
@@ -155,7 +156,7 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     Parameters
     ----------
     results_dir : path
-        A folder written by ``quadawc sweep`` (or :func:`quadawc.campaign.sweep.run_sweep`).
+        A folder written by ``quadawc sweep`` (or :func:`quadawc.campaign.execute.run_sweep`).
     out_dir : path, optional
         Where to write; default ``results_dir/report``.
     heatmap : (x, y), optional

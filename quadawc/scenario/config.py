@@ -7,7 +7,7 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
-by the LMIs: :func:`quadawc.design.lmis.saturation_designed_gains`), ``[[obstacles]]`` (each with
+by the LMIs: :func:`quadawc.design.gains.saturation_designed_gains`), ``[[obstacles]]`` (each with
 ``type = "sphere" | "box" | "cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
 keys are the fields of the matching dataclass; ``examples/paper.toml`` shows them all.
 
@@ -23,7 +23,7 @@ import tomllib
 import types
 import typing
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from quadawc.scenario.scenario import AWC_DEADZONES, Gains, Guidance, Scenario, Simulation, paper_case
 from quadawc.validate import choice
@@ -32,7 +32,8 @@ from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere
 
-__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict"]
+__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict", "read_toml", "build_list",
+           "OBSTACLE_KINDS", "WIND_KINDS"]
 
 
 #: The largest scenario or sweep file read (bytes).
@@ -44,9 +45,11 @@ class ConfigError(ValueError):
 
 
 _TABLES = {"vehicle": Vehicle, "gains": Gains, "guidance": Guidance, "sensor": Sensor, "simulation": Simulation}
-_OBSTACLES = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
-_WINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
-          "dryden": DrydenTurbulence}
+#: The obstacle models of ``[[obstacles]]``, by their ``type``.
+OBSTACLE_KINDS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
+#: The wind models of ``[[wind]]``, by their ``type``.
+WIND_KINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
+              "dryden": DrydenTurbulence}
 _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
               "destination_m", "obstacles", "wind", *_TABLES}
 
@@ -122,7 +125,32 @@ def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any
         raise ConfigError(f"{where}.{error}" if str(error).split(":")[0] in names else f"{where}: {error}") from None
 
 
-def _build_list(items: Any, kinds: dict[str, type], where: str, extra=None) -> tuple:
+def build_list(items: Any, kinds: dict[str, type], where: str,
+               extra: Callable[[str, dict, str], dict] | None = None) -> tuple:
+    """Models built from an array of TOML tables, each naming its model with ``type``.
+
+    Parameters
+    ----------
+    items : list of dict
+        The tables, as in ``[[obstacles]]`` or ``[[wind]]``.
+    kinds : dict
+        ``type`` -> model dataclass (:data:`OBSTACLE_KINDS`, :data:`WIND_KINDS`).
+    where : str
+        The array's name in error messages (``"wind"``: the items are ``wind[0]``, ...).
+    extra : callable, optional
+        ``extra(type, table, where_item) -> table``, applied to a copy of each table before it
+        is built (the wind's gusts given in propeller thrusts).
+
+    Returns
+    -------
+    tuple
+        One model per table.
+
+    Raises
+    ------
+    ConfigError
+        Naming the item and field at fault.
+    """
     if not isinstance(items, list):
         raise ConfigError(f"{where}: expected an array of tables ([[{where.split(': ')[-1]}]]), got {_type_name(items)}")
     built = []
@@ -162,7 +190,7 @@ def _scenario(data: dict, prefix: str) -> Scenario:
     if data.get("gains") == "design":
         # K_A, K_a chosen from the coupled saturation for this vehicle and the scenario's AWC
         # deadzone, certified by the LMIs of Theorems 3.1 and 3.2.
-        from quadawc.design.lmis import DesignError, saturation_designed_gains
+        from quadawc.design import DesignError, saturation_designed_gains
 
         deadzone = choice("awc_deadzone", data.get("awc_deadzone", "box"), AWC_DEADZONES, error=ConfigError)
         try:
@@ -180,9 +208,9 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         return table
 
     if "obstacles" in data:
-        parts["obstacles"] = _build_list(data["obstacles"], _OBSTACLES, "obstacles")
+        parts["obstacles"] = build_list(data["obstacles"], OBSTACLE_KINDS, "obstacles")
     if "wind" in data:
-        parts["wind"] = _build_list(data["wind"], _WINDS, "wind", gust_magnitude)
+        parts["wind"] = build_list(data["wind"], WIND_KINDS, "wind", gust_magnitude)
     for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),
                             ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
                             ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float])):

@@ -1,0 +1,330 @@
+"""A sweep's results folder: its layout, atomic writes, the lock, resuming, and reading the rows back.
+
+The folder ``OUT`` holds ``campaign.json`` (name, spec path, fingerprint, size, axes),
+``spec.toml`` (a copy of the spec as it was when the sweep began), ``runs/part-*.parquet``
+(one part per batch, named by its first run id, see :mod:`quadawc.campaign.rows`) and
+``timeseries/run-*.parquet``. Every file is written to a temporary name, synced and
+renamed, so that a killed sweep leaves whole parts only; a resumed sweep must match the
+campaign's fingerprint and skips the runs its parts hold.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import math
+import os
+import re
+from pathlib import Path
+from typing import IO, Any, Callable, Sequence
+
+from quadawc import __version__
+from quadawc.campaign.spec import RunSpec, SweepError, SweepSpec
+
+__all__ = ["read_results", "read_campaign", "arrival_table", "fingerprint", "check_out", "lock_results", "resume",
+           "atomic_write_table", "part_path", "runs_dir", "timeseries_path"]
+
+
+# ----------------------------------------------------------------------------- the folder
+
+def runs_dir(out: Path) -> Path:
+    """The folder of the Parquet parts, one per batch."""
+    return out / "runs"
+
+
+def part_path(out: Path, first_run_id: int) -> Path:
+    """The Parquet part of the batch that starts at ``first_run_id``."""
+    return runs_dir(out) / f"part-{first_run_id:08d}.parquet"
+
+
+def timeseries_path(out: Path, run_id: int) -> Path:
+    """The time series of run ``run_id``."""
+    return out / "timeseries" / f"run-{run_id:08d}.parquet"
+
+
+def _part_files(out: Path) -> list[Path]:
+    """The Parquet parts in ``out``, in run order."""
+    runs = runs_dir(out)
+    return sorted(runs.glob("part-*.parquet")) if runs.is_dir() else []
+
+
+# ----------------------------------------------------------------------------- atomic writes
+
+def _fsync_dir(path: Path) -> None:
+    """Sync the folder ``path``, so that a rename into it survives a crash."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
+    """``write(handle)`` into a temporary file beside ``path``, synced, then renamed to ``path``."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as handle:
+        write(handle)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    _atomic_write(path, lambda handle: handle.write(data))
+
+
+def atomic_write_table(path: Path, table) -> None:
+    """Write the Arrow ``table`` as the Parquet file ``path``, atomically."""
+    import pyarrow.parquet as pq
+
+    _atomic_write(path, lambda handle: pq.write_table(table, handle))
+
+
+def _clean_tmp(folder: Path) -> None:
+    """Remove the temporary files that a killed sweep left in ``folder``."""
+    if folder.is_dir():
+        for path in folder.glob(".*.tmp-*"):
+            try:
+                path.unlink()
+            except OSError:  # pragma: no cover
+                pass
+
+
+# ----------------------------------------------------------------------------- the spec's copy
+
+def _toml_value(value: Any) -> str:
+    """One TOML value (a number, string, array or inline table)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(v)}" for k, v in value.items()) + "}"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def _to_toml(data: dict, prefix: str = "") -> str:
+    """A TOML text for parsed TOML ``data`` (the copy of a spec given as a dict)."""
+    lines, tables, arrays = [], [], []
+    for key, value in data.items():
+        name = json.dumps(key) if not re.fullmatch(r"[A-Za-z0-9_-]+", key) else key
+        if isinstance(value, dict):
+            tables.append((name, value))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            arrays.append((name, value))
+        else:
+            lines.append(f"{name} = {_toml_value(value)}")
+    text = "\n".join(lines) + ("\n" if lines else "")
+    for name, value in tables:
+        full = f"{prefix}{name}"
+        text += f"\n[{full}]\n" + _to_toml(value, full + ".")
+    for name, items in arrays:
+        full = f"{prefix}{name}"
+        for item in items:
+            text += f"\n[[{full}]]\n" + _to_toml(item, full + ".")
+    return text
+
+
+# ----------------------------------------------------------------------------- the campaign
+
+def fingerprint(runs: Sequence[RunSpec], spec: SweepSpec) -> str:
+    """A hash of everything that shapes a row or a file: each run's scenario, parameters (names,
+    model axes, columns) and time-series choice, the axes' labels and names, the time-series
+    settings. A resumed sweep must match it (the campaign's name may change: it is the
+    spec file's name unless the spec gives one)."""
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(f"campaign 2;{spec.timeseries!r};".encode())
+    for axis in spec.axes:
+        digest.update(f"{axis.fields!r}:{axis.label!r}:{axis.kind}:{axis.names!r}:{axis.relative};".encode())
+    for run in runs:
+        parameters = sorted((name, repr(value)) for name, value in run.parameters.items())
+        digest.update(f"{run.run_id}:{run.key}:{int(run.timeseries)}:{parameters!r};".encode())
+    return digest.hexdigest()
+
+
+def read_campaign(out: str | Path) -> dict:
+    """The ``campaign.json`` of a results folder: spec, axes, size, fingerprint."""
+    path = Path(out) / "campaign.json"
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SweepError(f"{out}: not a sweep results folder (no campaign.json)") from None
+    except (OSError, json.JSONDecodeError) as error:
+        raise SweepError(f"{path}: cannot read: {error}") from None
+
+
+def _campaign_record(spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> dict:
+    """What ``campaign.json`` says of the campaign."""
+    return {
+        "name": spec.name,
+        "description": spec.description,
+        "spec": str(Path(spec.source).resolve()) if spec.source != "<sweep>" else spec.source,
+        "fingerprint": fingerprint,
+        "total_runs": len(runs),
+        "seed": spec.seed,
+        "repeats": spec.repeats,
+        "random_per": spec.random_per,
+        "axes": [
+            {"index": a.index, "fields": list(a.fields), "label": a.label, "kind": a.kind,
+             "distribution": a.distribution, "relative": a.relative,
+             "size": len(a.values) if a.kind == "grid" else None}
+            for a in spec.axes
+        ],
+        "world": None if spec.world is None else {"generator": spec.world.generator, "mode": spec.world.mode},
+        "quadawc_version": __version__,
+    }
+
+
+def _refuse_another_campaign(out: Path, fingerprint: str) -> None:
+    """Refuse a folder whose ``campaign.json`` has another fingerprint."""
+    existing = read_campaign(out)
+    if existing.get("fingerprint") != fingerprint:
+        raise SweepError(
+            f"{out}: holds the results of a different campaign ({existing.get('name')!r}, "
+            f"{existing.get('total_runs')} runs); the spec or its base changed since; use another --out")
+
+
+def check_out(out: Path, fingerprint: str) -> None:
+    """Refuse a results folder ``out`` that is a file, holds other files, or another campaign's results."""
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"{out}: exists and is not a folder")
+    if out.is_dir() and not (out / "campaign.json").exists():
+        stray = [p.name for p in out.iterdir() if p.name != ".lock" and not p.name.startswith(".campaign.json.tmp")]
+        if stray:
+            raise SweepError(f"{out}: exists and is not a sweep results folder (it holds {', '.join(stray[:5])}); "
+                             "use an empty or new folder")
+    if (out / "campaign.json").exists():
+        _refuse_another_campaign(out, fingerprint)
+
+
+def _prepare_out(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> None:
+    """``campaign.json`` and ``spec.toml``, written unless a resumed sweep's folder has them."""
+    campaign = _campaign_record(spec, runs, fingerprint)
+    path = out / "campaign.json"
+    if path.exists():
+        _refuse_another_campaign(out, fingerprint)
+    else:
+        _atomic_write_bytes(path, (json.dumps(campaign, indent=2) + "\n").encode())
+    if (out / "spec.toml").exists():
+        return
+    text = spec.text if spec.text is not None else _to_toml(spec.data)
+    header = f"# Copy of {campaign['spec']} as it was when this sweep began (quadawc {__version__}).\n"
+    _atomic_write_bytes(out / "spec.toml", (header + text).encode())
+
+
+def lock_results(out: Path) -> IO:
+    """An exclusive lock on the results folder ``out``, held until the handle is closed."""
+    handle = open(out / ".lock", "w")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise SweepError(f"{out}: another sweep is writing into this folder") from None
+    return handle
+
+
+def _done_runs(out: Path) -> dict[int, str]:
+    """Run id -> run key of every run that the parts in ``out`` hold."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    done: dict[int, str] = {}
+    for path in _part_files(out):
+        try:
+            table = pq.read_table(path, columns=["run_id", "run_key"])
+        except (OSError, pa.ArrowInvalid) as error:
+            raise SweepError(f"{path}: cannot read: {error}") from None
+        for run_id, key in zip(table.column("run_id").to_pylist(), table.column("run_key").to_pylist()):
+            if run_id in done:
+                raise SweepError(f"{out}: run {run_id} appears in two parts")
+            done[run_id] = key
+    return done
+
+
+def resume(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> list[RunSpec]:
+    """Make the locked folder ``out`` ready for the campaign, and return the runs it does not hold yet.
+
+    Raises
+    ------
+    SweepError
+        If ``out`` holds another campaign, or a run whose scenario differs from the campaign's.
+    """
+    _prepare_out(out, spec, runs, fingerprint)
+    runs_dir(out).mkdir(exist_ok=True)
+    for folder in (out, runs_dir(out), out / "timeseries"):
+        _clean_tmp(folder)
+    done = _done_runs(out)
+    by_id = {r.run_id: r for r in runs}
+    for run_id, key in done.items():
+        if run_id not in by_id or by_id[run_id].key != key:
+            raise SweepError(f"{out}: run {run_id} on disk differs from the campaign's; use another --out")
+    return [r for r in runs if r.run_id not in done]
+
+
+# ----------------------------------------------------------------------------- reading
+
+def read_results(out: str | Path):
+    """All finished runs of a sweep as one :class:`pandas.DataFrame`, sorted by ``run_id``.
+
+    ``pandas.read_parquet(OUT / "runs")`` reads the same rows (in part order).
+
+    Raises
+    ------
+    SweepError
+        If ``out`` holds no sweep results, or a run appears twice.
+    """
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    out = Path(out)
+    if out.name == "runs" and not (out / "runs").is_dir():
+        out = out.parent
+    if not out.is_dir():
+        raise SweepError(f"{out}: no such results folder")
+    files = _part_files(out)
+    if not files:
+        if not (out / "campaign.json").exists():
+            raise SweepError(f"{out}: not a sweep results folder (no campaign.json, no runs/part-*.parquet)")
+        return pd.DataFrame(columns=["run_id"])
+    tables = []
+    for path in files:
+        try:
+            tables.append(pq.read_table(path))
+        except (OSError, pa.ArrowInvalid) as error:
+            raise SweepError(f"{path}: cannot read: {error}") from None
+    frame = pa.concat_tables(tables, promote_options="default").to_pandas()
+    frame = frame.sort_values("run_id", kind="stable").reset_index(drop=True)
+    duplicated = frame["run_id"].duplicated()
+    if duplicated.any():
+        raise SweepError(f"{out}: run(s) {frame['run_id'][duplicated].tolist()[:10]} appear more than once")
+    return frame
+
+
+def arrival_table(out: Path) -> str:
+    """Runs and arrival rate per strategy of the results in ``out``, as plain text (what ``quadawc sweep`` prints)."""
+    frame = read_results(out)
+    if frame.empty:
+        return ""
+    table = frame.groupby("strategy")["reached"].agg(["size", "mean"])
+    lines = ["strategy               runs  arrival rate"]
+    for strategy, row in table.iterrows():
+        lines.append(f"{strategy:<22} {int(row['size']):>5}  {100.0 * row['mean']:5.1f} %")
+    return "\n".join(lines)
