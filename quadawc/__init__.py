@@ -9,7 +9,8 @@ from quadawc.scenario import paper as scenarios
 from quadawc.scenario.scenario import Gains, Guidance, Scenario, Simulation
 from quadawc.model.sensor import Sensor
 from quadawc.sim.runner import simulate, simulate_batch
-from quadawc.sim.kernel import COLUMNS, METRICS, Result, Termination
+from quadawc.sim.layout import COLUMNS, METRICS, Termination
+from quadawc.sim.result import Result
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere

@@ -26,8 +26,7 @@ def test_rate_limit_and_bounds(vehicle):
     target = np.array([630.0, 0.0, 0.0, 1000.0])
     motor_step(speeds, target, v, 1e-3)
     np.testing.assert_allclose(speeds, [502.0, 498.0, 8.0, 627.0])
-    lower, upper = np.empty(4), np.empty(4)
-    reachable_squared_speeds(np.array([500.0, 1.0, 629.0, 300.0]), v, 1e-3, lower, upper)
+    lower, upper = reachable_squared_speeds(np.array([500.0, 1.0, 629.0, 300.0]), v, 1e-3)
     np.testing.assert_allclose(lower, [498.0**2, 0.0, 627.0**2, 298.0**2])
     np.testing.assert_allclose(upper, [502.0**2, 3.0**2, 630.0**2, 302.0**2])
 

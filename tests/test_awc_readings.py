@@ -182,7 +182,7 @@ def test_the_dynamic_awc_is_driven_by_the_deadzone_of_its_reading(params):
 
     squared_cmd, squared = np.array([5e5, 3e5, 2e5, 4.5e5]), np.array([W2, 3e5, 2e5, W2])
     commanded = np.array([14.0, 0.9, -0.1, 0.05])
-    box = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, True, np.empty(4))
+    box = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, True)
     np.testing.assert_allclose(box, [14.0 - T_MAX, 0.9 - TAU12_MAX, 0.0, 0.0], atol=1e-12)
-    propeller = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, False, np.empty(4))
+    propeller = lost_wrench(squared_cmd, squared, commanded, params, BOX_LOWER, BOX_UPPER, False)
     np.testing.assert_allclose(propeller, paper_mixer() @ (squared_cmd - squared), rtol=1e-12)

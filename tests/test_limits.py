@@ -7,7 +7,8 @@ import pytest
 from quadawc import ConstantWind, Sensor, Simulation, simulate, simulate_batch
 from quadawc.cli import main
 from quadawc.scenario.paper import paper
-from quadawc.sim.kernel import N_COLUMNS, Termination, log_bytes
+from quadawc.sim.layout import N_COLUMNS, Termination
+from quadawc.sim.pack import log_bytes
 from quadawc.validate import LIMITS
 from quadawc.model.wind import DrydenTurbulence
 
@@ -119,7 +120,7 @@ def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_pa
     ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nnum = 1000000000\n',
      "axis[0] (wind[0].magnitude_n).num: 1000000000 values"),
     ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = inf\nstep = 1.0\n',
-     "axis[0] (wind[0].magnitude_n).stop: expected a finite number, got inf"),
+     "axis[0] (wind[0].magnitude_n).stop: must be finite, got inf"),
     ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nstep = 1e-300\n',
      "axis[0] (wind[0].magnitude_n).step: gives 4e+300 values"),
 ])

@@ -35,12 +35,12 @@ def test_dynamic_awc_state_by_hand():
     # x_aw' = -Lambda x_aw - B Dz: constant Dz drives x_aw to -B Dz / Lambda, exponentially.
     vehicle = Vehicle().params()
     rates = np.array([5.0, 25.0, 25.0, 25.0])
-    memory = np.zeros(4)
+    memory = (0.0, 0.0, 0.0, 0.0)
     commanded = np.array([12.0, 0.5, -0.4, 0.05])
     delivered = np.array([11.9, 0.3, -0.3, 0.05])
     h, steps = 1e-3, 300
     for _ in range(steps):
-        update(memory, commanded - delivered, rates, vehicle, 1.0, h)
+        memory = update(memory, tuple(commanded - delivered), rates, vehicle, 1.0, h)
     b = np.array([-1.0 / 1.01, 1 / 0.00585, 1 / 0.0054, 1 / 0.007])
     steady = -b * (commanded - delivered) / rates
     np.testing.assert_allclose(memory, steady * (1 - np.exp(-rates * h * steps)), rtol=1e-10, atol=1e-15)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import re
 import statistics
 import subprocess
@@ -41,15 +40,17 @@ def extract(rev: str, folder: Path) -> None:
 
 
 def scenarios(package) -> dict:
-    paper = importlib.import_module(f"{package.__name__}.scenarios").paper
+    paper = package.scenarios.paper  # the public name, a module or an alias of one
     case2 = paper(2, duration_s=15.0)
     case3 = paper(3)
+    flights = {"case 2": case2, "case 3": case3, "case 1": paper(1),
+               "no obstacles": dataclasses.replace(case2, obstacles=())}
     # The propeller reading of the AWC's deadzone, in code that has the choice: the flight
-    # that code without it flies, so that both versions fly the same Case 3.
+    # that code without it flies, so that both versions fly the same Case 3; and the box.
     if any(f.name == "awc_deadzone" for f in dataclasses.fields(case3)):
-        case3 = dataclasses.replace(case3, awc_deadzone="propeller")
-    return {"case 2": case2, "case 3": case3, "case 1": paper(1),
-            "no obstacles": dataclasses.replace(case2, obstacles=())}
+        flights["case 3"] = dataclasses.replace(case3, awc_deadzone="propeller")
+        flights["case 3 box"] = case3
+    return flights
 
 
 def main() -> None:

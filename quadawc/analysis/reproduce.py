@@ -20,7 +20,7 @@ from quadawc.plots.figures import plot_distance, plot_euler_angles, plot_propell
 from quadawc.scenario.scenario import PAPER_CASES, Gains
 from quadawc.scenario.paper import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 from quadawc.sim.runner import simulate
-from quadawc.sim.kernel import Result
+from quadawc.sim.result import Result
 
 __all__ = ["CASES", "LABELS", "DEFAULT_READING", "case_scenario", "run_cases", "table1", "format_table1",
            "write_paper_outputs", "layout_sensitivity", "format_layouts"]

@@ -58,6 +58,8 @@ class ControlParams(NamedTuple):
     awc_box_lower: tuple  # 4 floats, N and N m: the box deadzone's lower channel limits
     awc_box_upper: tuple  # 4 floats, N and N m: its upper channel limits
     awc_box_fixed: bool  # the scenario gave the box: a rate-aware AWC does not narrow it
+    awc_gains: tuple  # 4 floats, (K_A, K_a1, K_a2, K_a3), as the strategies take them
+    loop_gain: tuple  # 4 rows of 4 floats: G = M^-1 diag(awc_gains) M (quadawc.control.awc.loop_matrix)
 
 
 def differentiator_gain(time_constant: float, step: float) -> float:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from quadawc._jit import inline_jit
+from quadawc._jit import inline_jit, jit
 
 __all__ = ["motor_step", "reachable_squared_speeds", "has_motor_dynamics"]
 
@@ -40,17 +40,18 @@ def motor_step(speeds, target, vehicle, step):
     return speeds
 
 
-@inline_jit
-def reachable_squared_speeds(speeds, vehicle, step, lower, upper):
-    """Bounds of the squared speeds the propellers can reach within ``step`` under the rate limit.
+@jit
+def reachable_squared_speeds(speeds, vehicle, step):
+    """Bounds of the squared speeds the propellers can reach within ``step`` under the rate limit: (lower, upper).
 
-    ``[max(0, w - w'_max h)^2, min(w_max, w + w'_max h)^2]`` per propeller ((rad/s)^2);
-    ``[0, w_max^2]`` without a rate limit.
+    ``[max(0, w - w'_max h)^2, min(w_max, w + w'_max h)^2]`` per propeller ((rad/s)^2),
+    from the speeds ``speeds`` (a 4-tuple), as two 4-tuples; ``[0, w_max^2]`` without a
+    rate limit. Compiled on its own (the kernel reaches it for the rate-aware AWC only).
     """
     w_max = math.sqrt(vehicle.max_squared_speed)
     limit = vehicle.max_propeller_acceleration * step
-    for i in range(4):
-        lo = max(speeds[i] - limit, 0.0)
-        hi = min(speeds[i] + limit, w_max)
-        lower[i] = lo * lo
-        upper[i] = hi * hi
+    lo0, lo1, lo2, lo3 = (max(speeds[0] - limit, 0.0), max(speeds[1] - limit, 0.0), max(speeds[2] - limit, 0.0),
+                          max(speeds[3] - limit, 0.0))
+    hi0, hi1, hi2, hi3 = (min(speeds[0] + limit, w_max), min(speeds[1] + limit, w_max), min(speeds[2] + limit, w_max),
+                          min(speeds[3] + limit, w_max))
+    return (lo0 * lo0, lo1 * lo1, lo2 * lo2, lo3 * lo3), (hi0 * hi0, hi1 * hi1, hi2 * hi2, hi3 * hi3)

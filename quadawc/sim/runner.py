@@ -1,7 +1,7 @@
 """The entry points: :func:`simulate` for one flight, :func:`simulate_batch` for many.
 
 Both pack each scenario into the compiled kernel's arguments
-(:func:`quadawc.sim.kernel.pack`) and fly it with :func:`quadawc.sim.kernel.run_kernel`,
+(:func:`quadawc.sim.pack.pack`) and fly it with :func:`quadawc.sim.kernel.run_kernel`,
 which releases the GIL: a batch runs its flights on a pool of Python threads, one per
 core, which take the next flight as they free up (flights end at different times). A
 single flight and a batched one go through the same compiled function, so a batched run
@@ -20,7 +20,10 @@ import numpy as np
 
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, integer, within
-from quadawc.sim.kernel import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS, Result, _log_rows, _resolve_log, log_bytes, pack, run_kernel
+from quadawc.sim.kernel import run_kernel
+from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS
+from quadawc.sim.pack import log_bytes, log_rows, pack, resolve_log
+from quadawc.sim.result import Result
 
 __all__ = ["simulate", "simulate_batch", "AwcResidualWarning"]
 
@@ -31,12 +34,12 @@ class AwcResidualWarning(RuntimeWarning):
 
 def _fly(scenario: Scenario, log) -> Result:
     """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
-    log_every, logging = _resolve_log(scenario, log)
+    log_every, logging = resolve_log(scenario, log)
     within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
            "log every k-th step (log=k, simulation.log_every) or log='summary'")
     args = pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
-    data = np.full((_log_rows(settings, logging), N_COLUMNS), np.nan)
+    data = np.full((log_rows(settings, logging), N_COLUMNS), np.nan)
     metrics = np.empty(N_METRICS)
     from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
 
@@ -91,7 +94,7 @@ def simulate_batch(
     workers = (os.cpu_count() or 1) if workers is None else integer("workers", workers, minimum=1)
     if not scenarios:
         return []
-    _resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
+    resolve_log(scenarios[0], log)  # a bad ``log`` fails before any flight
     within("log", sum(log_bytes(s, log) for s in scenarios), LIMITS.log_bytes_per_batch,
            f"bytes of time series for {len(scenarios)} flights", "log every k-th step or log='summary'")
     results: list[Result] = []
@@ -113,7 +116,7 @@ def simulate_batch(
 
 
 def simulate(scenario: Scenario, *, log=None) -> Result:
-    """Fly ``scenario`` and return its :class:`~quadawc.sim.kernel.Result`.
+    """Fly ``scenario`` and return its :class:`~quadawc.sim.result.Result`.
 
     Parameters
     ----------

@@ -6,8 +6,8 @@ time a family's kernel is needed and it is not in the cache yet, :func:`before_f
 splits that work between two processes:
 
 * a helper (``python -m quadawc.sim.warmup leaves``) compiles, into the cache, the callees
-  every family shares and the kernel reaches early (the range scan, the repulsive
-  velocity, the wind tabulation, the log row), with the kernel's argument types
+  every family shares (the compiled stages of :mod:`quadawc.sim.stages`, the static AWC's
+  readings, the wind tabulation), with the kernel's argument types
   (:func:`leaf_calls`);
 * meanwhile this process compiles the family's largest function, which the kernel
   reaches late (:data:`FAMILIES`: the static AWC's loop solver, or the PX4 and
@@ -124,37 +124,46 @@ def after_first_run(strategy) -> None:
 
 
 def leaf_calls() -> list:
-    """(function, arguments) for the kernel's compiled callees that every family shares, with its types.
+    """(function, arguments) for the kernel's compiled callees that every family shares, with the kernel's types.
 
-    The kernel reaches these early as it compiles; the helper compiles them meanwhile.
+    The compiled (not inlined) stages of :mod:`quadawc.sim.stages`, the workspace, the static
+    AWC's readings and the wind tabulation, called on the arrays of a real
+    :class:`~quadawc.sim.kernel.Workspace` (their values do not matter).
+    The kernel reaches these as it compiles; the helper compiles them meanwhile.
     """
+    from quadawc.control.awc import static_awc
     from quadawc.control.guidance import repulsive_velocity
-    from quadawc.scenario.paper import paper
-    from quadawc.model.sensor import SCAN_WORK_ROWS, scan
-    from quadawc.sim.kernel import WIND_BLOCK, _log_row, N_COLUMNS, pack
-    from quadawc.control.awc import loop_matrix, static_awc
-    from quadawc.strategies.dynamic import lost_wrench
+    from quadawc.model.sensor import scan
     from quadawc.model.wind import tabulate_wind
+    from quadawc.scenario.paper import paper
+    from quadawc.sim import stages
+    from quadawc.model.actuators import reachable_squared_speeds
+    from quadawc.sim.kernel import WIND_BLOCK, finish_metrics, start_metrics, new_workspace
+    from quadawc.sim.layout import N_COLUMNS, N_METRICS
+    from quadawc.strategies.dynamic import lost_wrench
+    from quadawc.sim.pack import pack
 
-    (_, _, _, _, guidance, directions, world, wind_table, wind_series, settings, _) = pack(paper(3, duration_s=0.01), 1)
-    n = directions.shape[1]
-    v3, v4, v8 = np.zeros(3), np.zeros(4), np.zeros(8)
-    vehicle, four = Vehicle().params(), (0.0, 0.0, 0.0, 0.0)
+    (initial, destination, vehicle, gains, guidance, directions, world, wind_table, wind_series, settings,
+     _) = pack(paper(3, duration_s=0.01), 1)
+    workspace_args = (initial, directions.shape[1], settings.substeps, settings.seed, vehicle)
+    w = new_workspace(*workspace_args)
+    h, zero, four = settings.control_step, np.int64(0), (0.0, 0.0, 0.0, 0.0)
+    repulsive = w.velocities[0]
     return [  # in the order the kernel reaches them
-        (loop_matrix, (np.zeros(4), np.zeros((4, 4)))),
-        (scan, (np.zeros(3), np.eye(3), np.zeros((3, n)), settings.rays_per_azimuth, settings.sensor_range,
-                settings.noise_std, world, np.ones(1, dtype=np.int64), np.zeros((SCAN_WORK_ROWS, n)),
-                np.zeros((n, 3)))),
-        (repulsive_velocity, (np.zeros((n, 3)), np.int64(0), np.zeros(3), np.eye(3), guidance, np.zeros(3))),
-        # The static AWC's other readings (box, delayed, open loops) and the dynamic AWC's deadzone.
-        (static_awc, (four, four, (four, four, four, four), vehicle, four, four, four, four, True, np.int64(0),
-                      np.int64(0), four, (np.int64(0),) * 4)),
-        (lost_wrench, (v4, v4, v4, vehicle, four, four, True, np.zeros(4))),
-        (tabulate_wind, (np.int64(0), settings.control_step, settings.substeps, wind_table, wind_series,
-                         np.zeros((WIND_BLOCK * settings.substeps, 3)))),
-        (_log_row, (np.zeros((1, N_COLUMNS)), np.int64(0), 0.0, np.zeros(12), v4, np.zeros(4), v8, np.zeros(4), 0.0,
-                    np.zeros(4), np.zeros(4), np.zeros((3, 4)), v3, np.zeros(3), np.zeros(3), np.zeros(3),
-                    np.zeros(3), np.zeros(3), np.zeros(3), np.int64(0), np.int64(0), np.zeros(3), 0.0, 0.0)),
+        (new_workspace, workspace_args),
+        (scan, (w.position, w.rotation, directions, settings.rays_per_azimuth, settings.sensor_range,
+                settings.noise_std, world, w.rng, w.scan_work, w.scan_body)),
+        (repulsive_velocity, (w.points, zero, w.position, w.rotation, guidance, repulsive)),
+        # The static AWC's other readings (box, delayed, open loops).
+        (static_awc, (four, four, (four, four, four, four), vehicle, four, four, four, four, True, zero, zero, four,
+                      (zero,) * 4)),
+        (tabulate_wind, (zero, h, settings.substeps, wind_table, wind_series, w.wind_block)),
+        (lost_wrench, (four, four, four, vehicle, four, four, True)),
+        (reachable_squared_speeds, (four, vehicle, h)),
+        (start_metrics, (np.zeros(N_METRICS),)),
+        (finish_metrics, (np.zeros(N_METRICS), zero, 0.0, 0.0, 0.0, zero, h)),
+        (stages.log_row, (np.zeros((1, N_COLUMNS)), zero, 0.0, w.state, w.wrenches, w.parts, 0.0, w.squared,
+                          w.filter_state, w.desired, w.velocities, zero, zero, w.wind, 0.0, 0.0)),
     ]
 
 

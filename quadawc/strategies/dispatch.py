@@ -11,6 +11,17 @@ The family is a small named tuple passed to the kernel; its *type* selects the c
 compile time (:func:`allocate` is overloaded on it), its fields carry the strategy's code
 and option. With the JIT off, :func:`allocate` dispatches on the type at run time, through
 the same functions.
+
+The closed loop (:mod:`quadawc.sim.stages`) reaches every strategy through four hooks and
+names none of them:
+
+* :func:`observe` — what the nominal controller sees of the vehicle (the dynamic AWC shifts it);
+* :func:`reachable` — the squared speeds a command may ask for within the step;
+* :func:`command` — the command the strategy makes of the nominal wrench;
+* :func:`after_step` — the strategy's own state, advanced over the step.
+
+The hooks are pure functions of 4-tuples, inlined into the kernel: no array crosses into a
+strategy (an array bound in an inlined function is reference counted at every step).
 """
 
 from __future__ import annotations
@@ -21,14 +32,16 @@ from numba import types
 from numba.extending import overload
 
 from quadawc._jit import inline_jit, jit
-from quadawc.control.awc import tuple4
+from quadawc.control.awc import BOX_DEADZONE, tuple4
+from quadawc.model.actuators import reachable_squared_speeds
 from quadawc.model.saturation import wrench_from_squared_speeds
-from quadawc.strategies import BETAFLIGHT, DYNAMIC, PAPER_STATIC, PX4
+from quadawc.strategies import BETAFLIGHT, CLIP, DYNAMIC, PAPER_STATIC, PX4
 from quadawc.strategies import clip, dynamic, paper_static
 from quadawc.strategies.betaflight import BETAFLIGHT_WORK_SIZE, betaflight_allocate
 from quadawc.strategies.px4 import PX4_WORK_SIZE, px4_allocate
 
-__all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE"]
+__all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE", "observe", "reachable", "command",
+           "after_step"]
 
 #: Size of the float scratch space :func:`allocate` needs (the flight-stack allocators' arrays).
 WORK_SIZE = 16 + max(PX4_WORK_SIZE, BETAFLIGHT_WORK_SIZE)
@@ -174,3 +187,69 @@ def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, u
                                   upper, memory, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
         return paper
     return None
+
+
+@inline_jit
+def observe(strategy, state, memory):
+    """What the nominal controller sees of W (m/s) and omega (rad/s, a 3-tuple): (W, omega).
+
+    The measured output y for every strategy but the dynamic AWC, whose controller sees
+    y - x_aw (``memory``, a 4-tuple, :mod:`quadawc.strategies.dynamic`): the response it
+    would have without saturation.
+    """
+    w, rates = state[5], (state[9], state[10], state[11])
+    if strategy.code == DYNAMIC:
+        return w - memory[0], (rates[0] - memory[1], rates[1] - memory[2], rates[2] - memory[3])
+    return w, rates
+
+
+@inline_jit
+def reachable(strategy, motor_speeds, vehicle, step):
+    """The squared speeds ((rad/s)^2) a command may ask for within this step: (lower, upper), 4-tuples.
+
+    [0, w_max^2] for every strategy but the rate-aware static AWC, whose deadzone is that
+    of the speeds the propellers reach from ``motor_speeds`` (4 values) within ``step`` (s).
+    """
+    if strategy.code == PAPER_STATIC and strategy.option == 1:
+        return reachable_squared_speeds(motor_speeds, vehicle, step)
+    top = vehicle.max_squared_speed
+    return (0.0, 0.0, 0.0, 0.0), (top, top, top, top)
+
+
+@inline_jit
+def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lower, upper, memory, tilt, work, region,
+            previous):
+    """The strategy's command for the nominal wrench: (the AWC loop's residual, AWC terms, squared speeds, region).
+
+    Every vector is a 4-tuple (an array live across the strategies' compiled calls would be
+    reference counted at every step), but the flight stacks' scratch space ``work``:
+    ``nominal`` (N, N m) and ``nominal_squared`` ((rad/s)^2, its inverse mixer (63)) are
+    this step's, ``lower`` and ``upper`` the squared speeds a command may ask for
+    (:func:`reachable`), ``memory`` the dynamic AWC's x_aw, ``previous`` the last step's
+    AWC terms (the delayed loop's memory); ``tilt`` is c_phi c_theta, ``region`` the
+    static AWC's last region. Without ``saturation`` (Case 1) the nominal wrench is
+    commanded as it is; plain clipping commands it too (the propellers clip it). See
+    :func:`allocate` for the others.
+    """
+    if not saturation or strategy.code == CLIP:
+        return 0.0, (0.0, 0.0, 0.0, 0.0), nominal_squared, region
+    # The static AWC's reading; a rate-aware AWC derives its box from the reachable speeds.
+    rate_aware = strategy.code == PAPER_STATIC and strategy.option == 1
+    reading = (gains.awc_deadzone, gains.awc_loop, rate_aware and not gains.awc_box_fixed)
+    return allocate(strategy, nominal, vehicle, gains.awc_gains, gains.loop_gain, lower, upper, memory,
+                    gains.dynamic_rates, tilt, work, region, gains.awc_box_lower, gains.awc_box_upper, reading,
+                    previous)
+
+
+@inline_jit
+def after_step(strategy, memory, squared_cmd, squared, commanded, vehicle, gains, tilt, step):
+    """The strategy's own state advanced over the control step ``step`` (s): the dynamic AWC's x_aw (a 4-tuple).
+
+    ``memory`` is x_aw now; the vectors are this step's commanded and delivered squared
+    speeds and commanded wrench, 4-tuples (:func:`quadawc.strategies.dynamic.lost_wrench`).
+    """
+    if strategy.code == DYNAMIC:
+        lost = dynamic.lost_wrench(squared_cmd, squared, commanded, vehicle, gains.awc_box_lower, gains.awc_box_upper,
+                                   gains.awc_deadzone == BOX_DEADZONE)
+        return dynamic.update(memory, lost, gains.dynamic_rates, vehicle, tilt, step)
+    return memory

@@ -51,30 +51,31 @@ def allocate(nominal, memory, rates, vehicle, tilt):
 
 @inline_jit
 def update(memory, deadzone, rates, vehicle, tilt, step):
-    """Advance x_aw over one control step, the deadzone Dz = commanded - delivered wrench held.
+    """x_aw advanced over one control step, the deadzone Dz = commanded - delivered wrench held (4-tuples).
 
-    The caller computes Dz through the mixer from the squared speeds, M (q_cmd - q), so
-    that it is exactly zero when nothing saturates.
+    The caller computes Dz with :func:`lost_wrench`, which is exactly zero when nothing
+    saturates.
     """
-    b = input_gains(vehicle, tilt)
-    for i in range(4):
-        decay = math.exp(-rates[i] * step)
-        memory[i] = decay * memory[i] - (1.0 - decay) / rates[i] * b[i] * deadzone[i]
+    b0, b1, b2, b3 = input_gains(vehicle, tilt)
+    d0, d1, d2, d3 = math.exp(-rates[0] * step), math.exp(-rates[1] * step), math.exp(-rates[2] * step), \
+        math.exp(-rates[3] * step)
+    return (d0 * memory[0] - (1.0 - d0) / rates[0] * b0 * deadzone[0],
+            d1 * memory[1] - (1.0 - d1) / rates[1] * b1 * deadzone[1],
+            d2 * memory[2] - (1.0 - d2) / rates[2] * b2 * deadzone[2],
+            d3 * memory[3] - (1.0 - d3) / rates[3] * b3 * deadzone[3])
 
 
 @jit
-def lost_wrench(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box, out):
-    """The deadzone Dz that drives x_aw, into ``out`` (N, N m).
+def lost_wrench(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box):
+    """The deadzone Dz that drives x_aw (N, N m, a 4-tuple); the vectors in are 4-tuples.
+
+    Compiled on its own (the kernel reaches it for the dynamic AWC only).
 
     ``box`` False (the propeller deadzone): what the propellers took, M (q_cmd - q),
     exactly zero when nothing saturates. ``box`` True: Dz_box of the command on the fixed
     channel limits ``box_lower``, ``box_upper`` (4-tuples), the compensator's own model.
     """
     if box:
-        d = box_deadzone((commanded[0], commanded[1], commanded[2], commanded[3]), box_lower, box_upper)
-    else:
-        d = mixer(squared_cmd[0] - squared[0], squared_cmd[1] - squared[1], squared_cmd[2] - squared[2],
-                  squared_cmd[3] - squared[3], vehicle)
-    for i in range(4):
-        out[i] = d[i]
-    return out
+        return box_deadzone((commanded[0], commanded[1], commanded[2], commanded[3]), box_lower, box_upper)
+    return mixer(squared_cmd[0] - squared[0], squared_cmd[1] - squared[1], squared_cmd[2] - squared[2],
+                 squared_cmd[3] - squared[3], vehicle)
