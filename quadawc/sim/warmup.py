@@ -80,7 +80,7 @@ def helper_command() -> list[str]:
 
 def helper_environment() -> dict:
     """This environment, with the folder this process imported quadawc from first on ``PYTHONPATH``."""
-    root = str(Path(__file__).parent.parent)
+    root = str(Path(__file__).parents[2])  # the folder that holds the package quadawc
     path = os.environ.get("PYTHONPATH")
     return dict(os.environ, PYTHONPATH=root if not path else root + os.pathsep + path)
 
