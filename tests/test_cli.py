@@ -34,7 +34,7 @@ def test_paper_writes_table1_and_figures(paper_out):
     assert set(table["cases"]) == {"1", "2", "3", "3-box", "3-propeller"}
     for case, row in table["cases"].items():
         assert row["paper_path_length_m"] == PAPER_PATH_LENGTHS_M[int(case[0])]
-        for key in ("path_length_m", "max_propeller_speed_rad_s", "final_distance_m", "termination"):
+        for key in ("path_length_m", "max_commanded_propeller_speed_rad_s", "final_distance_m", "termination"):
             assert key in row
     assert table["cases"]["3"] == table["cases"]["3-box"] and table["default_reading"] == "box"
     assert (table["cases"]["3-box"]["reading"], table["cases"]["3-propeller"]["reading"]) == ("box", "propeller")

@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from quadawc.plots.figures import plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories, plot_velocities
+from quadawc.plots.figures import (plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories,
+                                   plot_velocities)
 from quadawc.scenario.scenario import PAPER_CASES, Gains
 from quadawc.scenario.paper import PAPER_LAYOUTS, PAPER_PATH_LENGTHS_M, paper
 from quadawc.sim.runner import simulate
@@ -74,7 +75,7 @@ def _row(r: Result, case: str) -> dict:
     row = {
         "path_length_m": r.path_length_m,
         "paper_path_length_m": PAPER_PATH_LENGTHS_M[paper_case],
-        "max_propeller_speed_rad_s": r.max_commanded_propeller_speed_rad_s,
+        "max_commanded_propeller_speed_rad_s": r.max_commanded_propeller_speed_rad_s,
         "max_delivered_propeller_speed_rad_s": r.max_delivered_propeller_speed_rad_s,
         "final_distance_m": r.final_distance_m,
         "termination": r.termination.label,
@@ -138,7 +139,7 @@ def format_table1(table: dict) -> str:
         label = case if case not in READINGS else f"3, {READINGS[case]}"
         lines.append(
             f"| {label} ({CASE_NAMES[case]}) | {row['path_length_m']:.4f} | {row['paper_path_length_m']:.4f} "
-            f"| {row['max_propeller_speed_rad_s']:.1f} | {row['max_delivered_propeller_speed_rad_s']:.1f} "
+            f"| {row['max_commanded_propeller_speed_rad_s']:.1f} | {row['max_delivered_propeller_speed_rad_s']:.1f} "
             f"| {row['final_distance_m']:.3f} | {row['termination']} | {row['duration_s']:.2f} |"
         )
     lines.append("")

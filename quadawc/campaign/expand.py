@@ -26,7 +26,7 @@ from quadawc.campaign.parse import load_spec
 from quadawc.campaign.paths import FieldError, get_field, parse_path, plain, replace_fields
 from quadawc.campaign.spec import Axis, RunSpec, SweepError, SweepSpec
 from quadawc.scenario.scenario import Scenario
-from quadawc.scenario.worlds import GENERATORS, WorldError
+from quadawc.scenario.random_worlds import GENERATORS, WorldError
 
 __all__ = ["expand"]
 

@@ -4,7 +4,7 @@ A spec is a base scenario (``base = "paper"`` with ``case`` and ``layout``, a sc
 file, or a ``[base]`` table), fixed changes to it (``[set]``), axes (``[[axis]]``,
 :mod:`quadawc.campaign.axes`), a ``seed``, a number of ``repeats``, whether random axes draw
 per replicate or per run (``random_per``), an optional random world (``[world]``,
-:mod:`quadawc.scenario.worlds`) and the runs that keep a time series (``[timeseries]``).
+:mod:`quadawc.scenario.random_worlds`) and the runs that keep a time series (``[timeseries]``).
 Every check happens here, before any run is built; each error names the file and the key.
 """
 
@@ -21,7 +21,7 @@ from quadawc.campaign.spec import SweepError, SweepSpec, TimeSeriesSpec, WorldSp
 from quadawc.scenario.config import ConfigError, load_scenario, read_toml, scenario_from_dict
 from quadawc.scenario.paper import paper
 from quadawc.scenario.scenario import Scenario, paper_case
-from quadawc.scenario.worlds import GENERATORS
+from quadawc.scenario.random_worlds import GENERATORS
 from quadawc.validate import LIMITS, choice, integer, string
 
 __all__ = ["load_spec", "spec_from_dict"]
@@ -98,7 +98,7 @@ def _apply_set(fixed: Any, base: Scenario, source: str) -> Scenario:
 
 
 def _parse_world(table: Any, source: str) -> WorldSpec:
-    """The ``[world]`` table: a generator of :data:`quadawc.scenario.worlds.GENERATORS`, its mode and parameters."""
+    """The ``[world]`` table: a generator of :data:`quadawc.scenario.random_worlds.GENERATORS`, its mode and parameters."""
     if not isinstance(table, dict):
         raise SweepError.at(source, "world", f"expected a table, got {table!r}")
     generator = choice(f"{source}: world.generator", table.get("generator"), GENERATORS, error=SweepError)

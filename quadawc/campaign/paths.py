@@ -121,7 +121,7 @@ def _coerce(value: Any, current: Any) -> Any:
     return value
 
 
-def _models(prefix: tuple, value: Any) -> Any:
+def _built_obstacles_and_winds(prefix: tuple, value: Any) -> Any:
     """Obstacle and wind tables (as in a scenario file) for ``obstacles``/``wind`` or one of their items, built."""
     kinds = _MODEL_KINDS.get(prefix[0] if prefix else None)
     if kinds is None or len(prefix) > 2:
@@ -147,7 +147,7 @@ def replace_fields(obj: Any, changes: list[tuple[tuple, Any]], prefix: tuple = (
     """
     for segments, value in changes:
         if not segments:
-            new = _coerce(_models(prefix, plain(value)), obj)
+            new = _coerce(_built_obstacles_and_winds(prefix, plain(value)), obj)
             if dataclasses.is_dataclass(obj) and not dataclasses.is_dataclass(new):  # a model may replace a model
                 raise FieldError(format_path(prefix), f"is a table of {type(obj).__name__} fields; set its fields "
                                                       f"(e.g. '{format_path(prefix)}.<field>'), got {value!r}")

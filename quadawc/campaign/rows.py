@@ -29,7 +29,7 @@ RESULT_COLUMNS = (
     "time_to_destination_s",  # duration_s if reached, else NaN
     "path_length_m",
     "final_distance_m",
-    "max_propeller_speed_rad_s",
+    "max_commanded_propeller_speed_rad_s",
     "max_delivered_propeller_speed_rad_s",
     "max_awc_residual",
     "min_clearance_m",

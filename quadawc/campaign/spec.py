@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from quadawc.scenario.scenario import Scenario
-from quadawc.scenario.worlds import GENERATORS
+from quadawc.scenario.random_worlds import GENERATORS
 
 __all__ = ["SweepError", "Axis", "WorldSpec", "TimeSeriesSpec", "SweepSpec", "RunSpec", "campaign_size",
            "world_keywords"]

@@ -45,8 +45,8 @@ import numpy as np
 from quadawc._jit import inline_jit, jit
 from quadawc.model.saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate
 
-__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "tuple4",
-           "rows4", "box_limits", "vehicle_box", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES",
+__all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "as_tuple4",
+           "rows_as_tuples", "box_limits", "vehicle_box", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES",
            "LOOPS", "PROPELLER_DEADZONE", "BOX_DEADZONE", "EXACT_LOOP", "DELAYED_LOOP", "OPEN_LOOP", "general_loop_matrix"]
 
 #: The AWC's deadzone models (a scenario's ``awc_deadzone``), as the kernel's codes.
@@ -249,15 +249,15 @@ def solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess):
 
 
 @inline_jit
-def tuple4(a):
+def as_tuple4(a):
     """The first four entries of ``a`` (an array), as the tuple the solver takes."""
     return a[0], a[1], a[2], a[3]
 
 
 @inline_jit
-def rows4(m):
+def rows_as_tuples(m):
     """A (4, 4) array as a tuple of its rows, each a 4-tuple."""
-    return tuple4(m[0]), tuple4(m[1]), tuple4(m[2]), tuple4(m[3])
+    return as_tuple4(m[0]), as_tuple4(m[1]), as_tuple4(m[2]), as_tuple4(m[3])
 
 
 @jit
@@ -269,7 +269,7 @@ def solve_static_awc_into(nominal, gains, g, vehicle, lower, upper, status, out)
     next call as its guess (zeros: no guess).
     """
     residual, awc, region = solve_static_awc_loop(
-        tuple4(nominal), tuple4(gains), rows4(g), vehicle, tuple4(lower), tuple4(upper), tuple4(status))
+        as_tuple4(nominal), as_tuple4(gains), rows_as_tuples(g), vehicle, as_tuple4(lower), as_tuple4(upper), as_tuple4(status))
     for i in range(4):
         out[i] = awc[i]
         status[i] = region[i]

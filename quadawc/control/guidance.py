@@ -199,18 +199,19 @@ def filter_system(poles: tuple[float, ...] = (-10.0, -10.0, -10.0, -10.0)) -> tu
 def filter_discretisation(poles: tuple[float, ...], step: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation of (58) over ``step`` seconds.
 
-    Returns ``(Phi, Gamma)`` with x_{k+1} = Phi x_k + Gamma u_k, from the matrix
-    exponential of [[A, B], [0, 0]] h. Cached (batches share it); the arrays are read-only.
+    Returns ``(transition, input_gain)`` with x_{k+1} = transition x_k + input_gain u_k,
+    from the matrix exponential of [[A, B], [0, 0]] h. Cached (batches share it); the
+    arrays are read-only.
     """
     a, b = filter_system(tuple(poles))
     block = np.zeros((5, 5))
     block[:4, :4] = a
     block[:4, 4] = b
     exp = scipy.linalg.expm(block * step)
-    phi, gamma = exp[:4, :4].copy(), exp[:4, 4].copy()
-    phi.flags.writeable = False
-    gamma.flags.writeable = False
-    return phi, gamma
+    transition, input_gain = exp[:4, :4].copy(), exp[:4, 4].copy()
+    transition.flags.writeable = False
+    input_gain.flags.writeable = False
+    return transition, input_gain
 
 
 @inline_jit
@@ -220,13 +221,13 @@ def filter_step(filter_state, command, guidance, scratch):
     ``filter_state`` has shape (3, 4): per axis [X_d''', X_d'', X_d', X_d]; ``command``
     is X_c (3,), held over the step.
     """
-    phi = guidance.filter_transition
-    gamma = guidance.filter_input
+    transition = guidance.filter_transition
+    input_gain = guidance.filter_input
     for axis in range(3):
         for i in range(4):
-            acc = gamma[i] * command[axis]
+            acc = input_gain[i] * command[axis]
             for j in range(4):
-                acc += phi[i, j] * filter_state[axis, j]
+                acc += transition[i, j] * filter_state[axis, j]
             scratch[i] = acc
         for i in range(4):
             filter_state[axis, i] = scratch[i]

@@ -3,5 +3,5 @@
 * :mod:`.scenario` — :class:`~.scenario.Scenario` and its parts, the one table of the paper's cases;
 * :mod:`.paper` — the paper's scenario and obstacle layouts (public as ``quadawc.scenarios``);
 * :mod:`.config` — TOML scenario and vehicle files;
-* :mod:`.worlds` — random forests and rooms.
+* :mod:`.random_worlds` — random forests and rooms.
 """

@@ -192,7 +192,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     # np.int64(0), not 0: a literal 0 would compile the callees that take these twice.
     n_points, n_inside, rows, step = np.int64(0), np.int64(0), np.int64(0), np.int64(0)
     region = (np.int64(0), np.int64(0), np.int64(0), np.int64(0))  # the static AWC's, kept between steps
-    memory = (0.0, 0.0, 0.0, 0.0)  # the strategy's own state (the dynamic AWC's x_aw)
+    x_aw = (0.0, 0.0, 0.0, 0.0)  # the strategy's own state (the dynamic AWC's x_aw)
     path_length = 0.0
     while True:
         time = step * h
@@ -206,7 +206,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         if step % settings.guidance_every == 0:
             n_inside = repulsive_velocity(points, n_points, position, rotation, guidance, repulsive)  # eq. (55)
             guide(repulsive, position, destination, guidance, attractive, commanded_velocity)
-        seen_w, seen_rates = observe(strategy, state, memory)
+        seen_w, seen_rates = observe(strategy, state, x_aw)
         reference(step == 0, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
                   gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
         nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
@@ -217,7 +217,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         residual, change, wanted, region = command(
             strategy, settings.saturation, (nominal[0], nominal[1], nominal[2], nominal[3]),
             (nominal_squared[0], nominal_squared[1], nominal_squared[2], nominal_squared[3]), vehicle, gains, lower,
-            upper, memory, tilt, work, region, (awc[0], awc[1], awc[2], awc[3]))
+            upper, x_aw, tilt, work, region, (awc[0], awc[1], awc[2], awc[3]))
         actuate(settings.saturation, nominal, change, wanted, vehicle, awc, squared_cmd, commanded, squared_now)
         if motors:  # the propellers move towards the command over the first substep
             lag(motor_speeds, target_speeds, squared_now, vehicle, substep)
@@ -239,7 +239,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         if termination != RUNNING:
             break
         filter_step(filter_state, commanded_velocity, guidance, filter_scratch)
-        memory = after_step(strategy, memory, (squared_cmd[0], squared_cmd[1], squared_cmd[2], squared_cmd[3]),
+        x_aw = after_step(strategy, x_aw, (squared_cmd[0], squared_cmd[1], squared_cmd[2], squared_cmd[3]),
                             (squared_now[0], squared_now[1], squared_now[2], squared_now[3]),
                             (commanded[0], commanded[1], commanded[2], commanded[3]), vehicle, gains, tilt, h)
         path_length += advance(state, trig, motors, motor_speeds, target_speeds, squared_now, delivered, wind_block,

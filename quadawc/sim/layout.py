@@ -77,7 +77,7 @@ METRICS: tuple[str, ...] = (
     "duration_s",  # simulated time at the end
     "path_length_m",  # flown path until the end
     "final_distance_m",  # distance to the destination at the end
-    "max_propeller_speed_rad_s",  # largest commanded speed, before saturation
+    "max_commanded_propeller_speed_rad_s",  # largest commanded speed, before saturation
     "max_delivered_propeller_speed_rad_s",
     "max_awc_residual",  # largest residual of the AWC's algebraic loop (N, N m)
     "min_clearance_m",  # smallest distance between the vehicle's sphere and a solid

@@ -69,11 +69,12 @@ def pack(scenario: Scenario, log_every: int | None = None):
     reference counts the kernel's calls touch never bounce between cores.
     """
     h = scenario.simulation.control_step_s
-    phi, gamma = filter_discretisation(scenario.guidance.filter_poles, h)
+    transition, input_gain = filter_discretisation(scenario.guidance.filter_poles, h)
     g = scenario.guidance
     guidance = GuidanceParams(
         *g.inner_semi_axes_m, *g.outer_semi_axes_m, g.desired_speed_m_s, g.stopping_distance_m,
-        g.max_potential_m_s, phi.copy(), gamma.copy(),  # writable copies: one kernel type for single and batch
+        # Writable copies: one kernel type for single and batch runs.
+        g.max_potential_m_s, transition.copy(), input_gain.copy(),
     )
     k = scenario.gains
     awc_gains = np.array([k.k_A, *np.asarray(k.k_a, dtype=float)])
@@ -92,7 +93,7 @@ def pack(scenario: Scenario, log_every: int | None = None):
         np.ascontiguousarray(scenario.sensor.directions().T), encode_world(scenario.obstacles),
         *encode_wind(scenario.wind, scenario.simulation.duration_s),
         _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
-        family(STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].option),
+        family(STRATEGIES[scenario.strategy].code, STRATEGIES[scenario.strategy].variant),
     )
 
 

@@ -87,7 +87,7 @@ class Result:
     @property
     def max_commanded_propeller_speed_rad_s(self) -> float:
         """Largest commanded propeller speed, before saturation (rad/s)."""
-        return self.metrics["max_propeller_speed_rad_s"]
+        return self.metrics["max_commanded_propeller_speed_rad_s"]
 
     @property
     def max_delivered_propeller_speed_rad_s(self) -> float:

@@ -60,7 +60,7 @@ def allocate_arguments(name: str) -> tuple:
     vehicle = Vehicle().params()
     four = (0.0, 0.0, 0.0, 0.0)  # the kernel passes vectors as tuples
     if name == "flight-stack":
-        # allocate_flight_stack(code, option, nominal, vehicle, work)
+        # allocate_flight_stack(code, variant, nominal, vehicle, work)
         return (0, 0, four, vehicle, np.zeros(WORK_SIZE))
     # solve_static_awc_loop(nominal, gains, loop matrix, vehicle, lower, upper, guess)
     guess = tuple(np.zeros(4, dtype=np.int64))

@@ -32,11 +32,16 @@ CLIP, PAPER_STATIC, PX4, BETAFLIGHT, DYNAMIC = range(5)
 
 @dataclass(frozen=True)
 class Strategy:
-    """A strategy's name, its kernel code and option, and one line on what it does."""
+    """A strategy's name, its kernel code and variant, and one line on what it does.
+
+    ``variant`` is what sets apart the strategies of one code: the airmode (0, 1, 2) for
+    PX4, airmode off (0) or on (1) for Betaflight, and the rate-aware deadzone (1) for
+    the paper's static AWC.
+    """
 
     name: str
     code: int
-    option: int
+    variant: int
     summary: str
 
 

@@ -9,7 +9,7 @@ loop, so that a run compiles only the strategies its family holds:
 
 The family is a small named tuple passed to the kernel; its *type* selects the code at
 compile time (:func:`allocate` is overloaded on it), its fields carry the strategy's code
-and option. With the JIT off, :func:`allocate` dispatches on the type at run time, through
+and variant. With the JIT off, :func:`allocate` dispatches on the type at run time, through
 the same functions.
 
 The closed loop (:mod:`quadawc.sim.stages`) reaches every strategy through four hooks and
@@ -32,7 +32,7 @@ from numba import types
 from numba.extending import overload
 
 from quadawc._jit import inline_jit, jit
-from quadawc.control.awc import BOX_DEADZONE, tuple4
+from quadawc.control.awc import BOX_DEADZONE, as_tuple4
 from quadawc.model.actuators import reachable_squared_speeds
 from quadawc.model.saturation import wrench_from_squared_speeds
 from quadawc.strategies import BETAFLIGHT, CLIP, DYNAMIC, PAPER_STATIC, PX4
@@ -48,28 +48,28 @@ WORK_SIZE = 16 + max(PX4_WORK_SIZE, BETAFLIGHT_WORK_SIZE)
 
 
 class PaperFamily(NamedTuple):
-    """Clip, paper-static (and its rate-aware variant) and dynamic: code and option of STRATEGIES."""
+    """Clip, paper-static (and its rate-aware variant) and dynamic: code and variant of STRATEGIES."""
 
     code: int
-    option: int
+    variant: int
 
 
 class FlightStackFamily(NamedTuple):
-    """PX4 and Betaflight: code and option of STRATEGIES."""
+    """PX4 and Betaflight: code and variant of STRATEGIES."""
 
     code: int
-    option: int
+    variant: int
 
 
-def family(code: int, option: int) -> PaperFamily | FlightStackFamily:
-    """The family marker the kernel takes for strategy ``code`` with ``option``."""
+def family(code: int, variant: int) -> PaperFamily | FlightStackFamily:
+    """The family marker the kernel takes for strategy ``code`` with ``variant``."""
     if code in (PX4, BETAFLIGHT):
-        return FlightStackFamily(code, option)
-    return PaperFamily(code, option)
+        return FlightStackFamily(code, variant)
+    return PaperFamily(code, variant)
 
 
 @inline_jit
-def allocate_paper(code, option, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
+def allocate_paper(code, variant, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt,
                    guess, box_lower, box_upper, reading, previous):
     """:func:`allocate` for :class:`PaperFamily`.
 
@@ -80,13 +80,13 @@ def allocate_paper(code, option, nominal, vehicle, awc_gains, awc_loop, lower, u
         return paper_static.allocate(nominal, awc_gains, awc_loop, vehicle, lower, upper, box_lower, box_upper, reading,
                                      previous, guess)
     if code == DYNAMIC:
-        change, squared = dynamic.allocate(nominal, memory, dynamic_rates, vehicle, tilt)
+        change, squared = dynamic.allocate(nominal, x_aw, dynamic_rates, vehicle, tilt)
         return 0.0, change, squared, guess
     return 0.0, (0.0, 0.0, 0.0, 0.0), clip.allocate(nominal, vehicle), guess
 
 
 @jit
-def allocate_flight_stack(code, option, nominal, vehicle, work):
+def allocate_flight_stack(code, variant, nominal, vehicle, work):
     """:func:`allocate` for :class:`FlightStackFamily`; they return squared speeds within the limits.
 
     The ported allocators work on arrays: views of ``work``.
@@ -98,9 +98,9 @@ def allocate_flight_stack(code, option, nominal, vehicle, work):
     for i in range(4):
         squared[i] = plain[i]
     if code == PX4:
-        px4_allocate(wrench, vehicle, option, work[16:], squared)
+        px4_allocate(wrench, vehicle, variant, work[16:], squared)
     elif code == BETAFLIGHT:
-        betaflight_allocate(wrench, vehicle, option, work[16:], squared)
+        betaflight_allocate(wrench, vehicle, variant, work[16:], squared)
     # What the allocator changed, as a wrench; exactly zero where it changed nothing.
     same = True
     for i in range(4):
@@ -111,10 +111,10 @@ def allocate_flight_stack(code, option, nominal, vehicle, work):
     if not same:
         change = (commanded[0] - nominal[0], commanded[1] - nominal[1], commanded[2] - nominal[2],
                   commanded[3] - nominal[3])
-    return 0.0, change, tuple4(squared), (0, 0, 0, 0)
+    return 0.0, change, as_tuple4(squared), (0, 0, 0, 0)
 
 
-def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
+def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt, work,
              guess, box_lower, box_upper, reading, previous):
     """Apply the strategy of ``strategy`` (a :func:`family` marker) to the nominal wrench.
 
@@ -124,7 +124,7 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
     Parameters
     ----------
     strategy : PaperFamily or FlightStackFamily
-        The strategy's family, code and option (from :data:`quadawc.strategies.STRATEGIES`).
+        The strategy's family, code and variant (from :data:`quadawc.strategies.STRATEGIES`).
     nominal : 4-tuple of float
         [T_beta + T_c, tau_beta + tau_c] (N, N m).
     vehicle : VehicleParams
@@ -134,7 +134,7 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
         :func:`quadawc.control.awc.loop_matrix` of them, row by row.
     lower, upper : 4-tuples of float
         Squared speeds the propellers can reach in this step ((rad/s)^2).
-    memory : 4-tuple of float
+    x_aw : 4-tuple of float
         The dynamic AWC's state x_aw, kept by the caller between steps.
     dynamic_rates : 4 floats
         Lambda of the dynamic AWC (1/s).
@@ -164,42 +164,42 @@ def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memo
         The static AWC's region, the next step's ``guess``; ``guess`` for the others.
     """
     if isinstance(strategy, FlightStackFamily):
-        return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
-    return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower, upper,
-                          memory, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
+        return allocate_flight_stack(strategy.code, strategy.variant, nominal, vehicle, work)
+    return allocate_paper(strategy.code, strategy.variant, nominal, vehicle, awc_gains, awc_loop, lower, upper,
+                          x_aw, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
 
 
 @overload(allocate, jit_options={"error_model": "numpy"}, inline="always")
-def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt,
+def _allocate_compiled(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt,
                        work, guess, box_lower, box_upper, reading, previous):
     """Compiled :func:`allocate`: the family's type picks the function, so only it is compiled."""
     if not isinstance(strategy, types.BaseNamedTuple):
         return None
     if strategy.instance_class is FlightStackFamily:
-        def stack(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
+        def stack(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt, work,
                   guess, box_lower, box_upper, reading, previous):
-            return allocate_flight_stack(strategy.code, strategy.option, nominal, vehicle, work)
+            return allocate_flight_stack(strategy.code, strategy.variant, nominal, vehicle, work)
         return stack
     if strategy.instance_class is PaperFamily:
-        def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, memory, dynamic_rates, tilt, work,
+        def paper(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt, work,
                   guess, box_lower, box_upper, reading, previous):
-            return allocate_paper(strategy.code, strategy.option, nominal, vehicle, awc_gains, awc_loop, lower,
-                                  upper, memory, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
+            return allocate_paper(strategy.code, strategy.variant, nominal, vehicle, awc_gains, awc_loop, lower,
+                                  upper, x_aw, dynamic_rates, tilt, guess, box_lower, box_upper, reading, previous)
         return paper
     return None
 
 
 @inline_jit
-def observe(strategy, state, memory):
+def observe(strategy, state, x_aw):
     """What the nominal controller sees of W (m/s) and omega (rad/s, a 3-tuple): (W, omega).
 
     The measured output y for every strategy but the dynamic AWC, whose controller sees
-    y - x_aw (``memory``, a 4-tuple, :mod:`quadawc.strategies.dynamic`): the response it
+    y - x_aw (``x_aw``, a 4-tuple, :mod:`quadawc.strategies.dynamic`): the response it
     would have without saturation.
     """
     w, rates = state[5], (state[9], state[10], state[11])
     if strategy.code == DYNAMIC:
-        return w - memory[0], (rates[0] - memory[1], rates[1] - memory[2], rates[2] - memory[3])
+        return w - x_aw[0], (rates[0] - x_aw[1], rates[1] - x_aw[2], rates[2] - x_aw[3])
     return w, rates
 
 
@@ -210,14 +210,14 @@ def reachable(strategy, motor_speeds, vehicle, step):
     [0, w_max^2] for every strategy but the rate-aware static AWC, whose deadzone is that
     of the speeds the propellers reach from ``motor_speeds`` (4 values) within ``step`` (s).
     """
-    if strategy.code == PAPER_STATIC and strategy.option == 1:
+    if strategy.code == PAPER_STATIC and strategy.variant == 1:
         return reachable_squared_speeds(motor_speeds, vehicle, step)
     top = vehicle.max_squared_speed
     return (0.0, 0.0, 0.0, 0.0), (top, top, top, top)
 
 
 @inline_jit
-def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lower, upper, memory, tilt, work, region,
+def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lower, upper, x_aw, tilt, work, region,
             previous):
     """The strategy's command for the nominal wrench: (the AWC loop's residual, AWC terms, squared speeds, region).
 
@@ -225,7 +225,7 @@ def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lowe
     reference counted at every step), but the flight stacks' scratch space ``work``:
     ``nominal`` (N, N m) and ``nominal_squared`` ((rad/s)^2, its inverse mixer (63)) are
     this step's, ``lower`` and ``upper`` the squared speeds a command may ask for
-    (:func:`reachable`), ``memory`` the dynamic AWC's x_aw, ``previous`` the last step's
+    (:func:`reachable`), ``x_aw`` the dynamic AWC's x_aw, ``previous`` the last step's
     AWC terms (the delayed loop's memory); ``tilt`` is c_phi c_theta, ``region`` the
     static AWC's last region. Without ``saturation`` (Case 1) the nominal wrench is
     commanded as it is; plain clipping commands it too (the propellers clip it). See
@@ -234,22 +234,22 @@ def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lowe
     if not saturation or strategy.code == CLIP:
         return 0.0, (0.0, 0.0, 0.0, 0.0), nominal_squared, region
     # The static AWC's reading; a rate-aware AWC derives its box from the reachable speeds.
-    rate_aware = strategy.code == PAPER_STATIC and strategy.option == 1
+    rate_aware = strategy.code == PAPER_STATIC and strategy.variant == 1
     reading = (gains.awc_deadzone, gains.awc_loop, rate_aware and not gains.awc_box_fixed)
-    return allocate(strategy, nominal, vehicle, gains.awc_gains, gains.loop_gain, lower, upper, memory,
+    return allocate(strategy, nominal, vehicle, gains.awc_gains, gains.loop_gain, lower, upper, x_aw,
                     gains.dynamic_rates, tilt, work, region, gains.awc_box_lower, gains.awc_box_upper, reading,
                     previous)
 
 
 @inline_jit
-def after_step(strategy, memory, squared_cmd, squared, commanded, vehicle, gains, tilt, step):
+def after_step(strategy, x_aw, squared_cmd, squared, commanded, vehicle, gains, tilt, step):
     """The strategy's own state advanced over the control step ``step`` (s): the dynamic AWC's x_aw (a 4-tuple).
 
-    ``memory`` is x_aw now; the vectors are this step's commanded and delivered squared
+    ``x_aw`` is x_aw now; the vectors are this step's commanded and delivered squared
     speeds and commanded wrench, 4-tuples (:func:`quadawc.strategies.dynamic.lost_wrench`).
     """
     if strategy.code == DYNAMIC:
         lost = dynamic.lost_wrench(squared_cmd, squared, commanded, vehicle, gains.awc_box_lower, gains.awc_box_upper,
                                    gains.awc_deadzone == BOX_DEADZONE)
-        return dynamic.update(memory, lost, gains.dynamic_rates, vehicle, tilt, step)
-    return memory
+        return dynamic.update(x_aw, lost, gains.dynamic_rates, vehicle, tilt, step)
+    return x_aw

@@ -41,16 +41,16 @@ def input_gains(vehicle, tilt):
 
 
 @inline_jit
-def allocate(nominal, memory, rates, vehicle, tilt):
+def allocate(nominal, x_aw, rates, vehicle, tilt):
     """Command u_c + v with v = K x_aw = -B^-1 Lambda x_aw; returns v and the squared propeller speeds (4-tuples)."""
     b0, b1, b2, b3 = input_gains(vehicle, tilt)
-    v = (-rates[0] * memory[0] / b0, -rates[1] * memory[1] / b1, -rates[2] * memory[2] / b2,
-         -rates[3] * memory[3] / b3)
+    v = (-rates[0] * x_aw[0] / b0, -rates[1] * x_aw[1] / b1, -rates[2] * x_aw[2] / b2,
+         -rates[3] * x_aw[3] / b3)
     return v, inverse_mixer(nominal[0] + v[0], nominal[1] + v[1], nominal[2] + v[2], nominal[3] + v[3], vehicle)
 
 
 @inline_jit
-def update(memory, deadzone, rates, vehicle, tilt, step):
+def update(x_aw, deadzone, rates, vehicle, tilt, step):
     """x_aw advanced over one control step, the deadzone Dz = commanded - delivered wrench held (4-tuples).
 
     The caller computes Dz with :func:`lost_wrench`, which is exactly zero when nothing
@@ -59,10 +59,10 @@ def update(memory, deadzone, rates, vehicle, tilt, step):
     b0, b1, b2, b3 = input_gains(vehicle, tilt)
     d0, d1, d2, d3 = math.exp(-rates[0] * step), math.exp(-rates[1] * step), math.exp(-rates[2] * step), \
         math.exp(-rates[3] * step)
-    return (d0 * memory[0] - (1.0 - d0) / rates[0] * b0 * deadzone[0],
-            d1 * memory[1] - (1.0 - d1) / rates[1] * b1 * deadzone[1],
-            d2 * memory[2] - (1.0 - d2) / rates[2] * b2 * deadzone[2],
-            d3 * memory[3] - (1.0 - d3) / rates[3] * b3 * deadzone[3])
+    return (d0 * x_aw[0] - (1.0 - d0) / rates[0] * b0 * deadzone[0],
+            d1 * x_aw[1] - (1.0 - d1) / rates[1] * b1 * deadzone[1],
+            d2 * x_aw[2] - (1.0 - d2) / rates[2] * b2 * deadzone[2],
+            d3 * x_aw[3] - (1.0 - d3) / rates[3] * b3 * deadzone[3])
 
 
 @jit

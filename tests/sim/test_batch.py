@@ -61,7 +61,7 @@ def test_summary_mode_keeps_metrics_only(scenarios):
         assert s.termination is f.termination
     # The metrics agree with the logged series they summarise.
     f = full[0]
-    assert f.metrics["max_propeller_speed_rad_s"] == np.nanmax(f.columns_of("w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd"))
+    assert f.metrics["max_commanded_propeller_speed_rad_s"] == np.nanmax(f.columns_of("w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd"))
     assert f.metrics["final_distance_m"] == f.column("distance_to_goal")[-1]
     assert f.metrics["min_clearance_m"] == np.min(f.column("clearance"))
 

@@ -6,7 +6,7 @@ import pytest
 from quadawc.scenario.config import ConfigError, load_scenario
 from quadawc.scenario.paper import paper
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "paper.toml"
 
 
 def test_example_is_the_paper_scenario():

@@ -25,9 +25,9 @@ from quadawc.campaign import (
     spec_from_dict,
 )
 from quadawc.model.world import encode_world, world_clearance
-from quadawc.scenario.worlds import WorldError, forest, rooms
+from quadawc.scenario.random_worlds import WorldError, forest, rooms
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # Short flights of the paper's scenario: 2 s, the gust from 0.5 s to 1.5 s.
 SHORT = """

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SPEC = 'base = "paper"\n[set]\n"simulation.duration_s" = 0.1\n'
 
 

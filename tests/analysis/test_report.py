@@ -10,7 +10,7 @@ import pytest
 from quadawc.analysis.report import report, wilson_interval
 from quadawc.campaign import SweepError, expand, load_spec, read_results, run_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "sweep-gusts.toml"
 
 

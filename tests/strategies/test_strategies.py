@@ -20,7 +20,7 @@ def test_every_strategy_reproduces_the_unsaturated_response_exactly():
     base = gentle()
     results = simulate_batch([dataclasses.replace(base, strategy=name) for name in STRATEGIES], log="full")
     reference = results[0]
-    assert reference.metrics["max_propeller_speed_rad_s"] < 630.0  # nothing saturates
+    assert reference.metrics["max_commanded_propeller_speed_rad_s"] < 630.0  # nothing saturates
     assert reference.reached
     for name, r in zip(STRATEGIES, results):
         np.testing.assert_array_equal(r.data, reference.data, err_msg=name)
