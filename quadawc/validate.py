@@ -15,7 +15,7 @@ from typing import Iterable
 import numpy as np
 
 __all__ = ["is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
-           "choice", "LIMITS", "Limits", "within"]
+           "choice", "LIMITS", "Limits", "within", "matrix3"]
 
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
 
@@ -142,3 +142,20 @@ def choice(name: str, value, options: Iterable[str], *, error: type[Exception] =
     if not isinstance(value, str) or value not in options:
         raise error(f"{name}: expected one of {', '.join(options)}, got {value!r}")
     return value
+
+
+def matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
+    """A 3x3 gain from a scalar (times I), 3 diagonal entries, or a 3x3 nested sequence."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
+    if array.ndim == 0:
+        array = float(array) * np.eye(3)
+    elif array.shape == (3,):
+        array = np.diag(array)
+    if array.shape != (3, 3) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+    return tuple(tuple(float(v) for v in row) for row in array)

@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from quadawc import METRICS
+from quadawc.sim.layout import METRICS
 from quadawc.campaign.cluster import close_dask, open_dask
 from quadawc.campaign.expand import expand
 from quadawc.campaign.parse import load_spec

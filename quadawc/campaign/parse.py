@@ -14,7 +14,7 @@ import itertools
 from pathlib import Path
 from typing import Any
 
-from quadawc import COLUMNS
+from quadawc.sim.layout import COLUMNS
 from quadawc.campaign.axes import parse_axis
 from quadawc.campaign.paths import FieldError, flatten_table, format_path, get_field, parse_path, replace_fields
 from quadawc.campaign.spec import SweepError, SweepSpec, TimeSeriesSpec, WorldSpec, campaign_size, world_keywords

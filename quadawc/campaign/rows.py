@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from quadawc import COLUMNS, METRICS, Termination
+from quadawc.sim.layout import COLUMNS, METRICS, Termination
 from quadawc.campaign.spec import RunSpec, SweepSpec
 from quadawc.campaign.store import atomic_write_table, part_path, timeseries_path
 from quadawc.scenario.scenario import Scenario

@@ -1,5 +1,6 @@
 """The controller of Figure 2, from destination to nominal wrench and its anti-windup term.
 
+* :mod:`.gains` — the gains of the controller and the AWC (:class:`~.gains.Gains`);
 * :mod:`.guidance` — attractive and repulsive velocities (50)-(52) and the filter (58);
 * :mod:`.laws` — desired attitude (49), desired body rate, attitude (11) and thrust (12) control;
 * :mod:`.awc` — the static AWC of Remark 4.2: its deadzone readings and its algebraic loop.

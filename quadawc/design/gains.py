@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from quadawc.control.gains import Gains
 from quadawc.design.awc_gains import design_awc_gains
 from quadawc.design.lmi_design import Objective
 from quadawc.design.lmis import AttitudeDesign, VelocityDesign, design_attitude, design_velocity
@@ -21,8 +22,6 @@ from quadawc.design.sdp import DEFAULT_MARGIN, DEFAULT_SOLVER, DEFAULT_TOL, Infe
 from quadawc.design.wellposed import LoopWellPosedness, loop_well_posed
 from quadawc.model.vehicle import Vehicle
 
-if TYPE_CHECKING:
-    from quadawc.scenario.scenario import Gains
 
 __all__ = ["Design", "design", "designed_gains", "saturation_designed_gains"]
 
@@ -98,8 +97,6 @@ def designed_gains(
     The gains the LMIs do not involve (K_Gamma, K_U, K_V, the differentiator) are taken
     from ``base`` (default :class:`quadawc.Gains`). Raises :class:`DesignError` as :func:`design`.
     """
-    from quadawc.scenario.scenario import Gains
-
     result = design(vehicle, solver=solver, objective=objective)
     a, v = result.attitude, result.velocity
     base = Gains() if base is None else base
@@ -139,8 +136,6 @@ def saturation_designed_gains(
         One line: the gains, their torque survival and the certificates.
     result : (AwcGainDesign, AttitudeDesign, VelocityDesign, LoopWellPosedness)
     """
-    from quadawc.scenario.scenario import Gains
-
     vehicle = Vehicle() if vehicle is None else vehicle
     base = Gains() if base is None else base
     chosen = design_awc_gains(vehicle, deadzone)

@@ -14,6 +14,7 @@ from typing import Union
 import numpy as np
 
 from quadawc.control.awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, vehicle_box
+from quadawc.control.gains import Gains
 from quadawc.model.sensor import Sensor
 from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, positive, vector, within
 from quadawc.strategies import STRATEGIES as _STRATEGIES
@@ -57,81 +58,6 @@ def paper_case(case) -> PaperCase:
     return PAPER_CASES[case]
 
 WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
-
-
-def _matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
-    """A 3x3 gain from a scalar (times I), 3 diagonal entries, or a 3x3 nested sequence."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
-    if array.ndim == 0:
-        array = float(array) * np.eye(3)
-    elif array.shape == (3,):
-        array = np.diag(array)
-    if array.shape != (3, 3) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
-    return tuple(tuple(float(v) for v in row) for row in array)
-
-
-@dataclass(frozen=True)
-class Gains:
-    """Controller and AWC gains, eqs. (11), (12), (33), (49); defaults are the paper's.
-
-    Parameters
-    ----------
-    k_omega : 3x3
-        K_omega of (11) (N m s/rad); a scalar or 3 numbers give a diagonal matrix.
-    k_a : 3 numbers
-        Diagonal of the attitude AWC gain K_a of (11) (dimensionless).
-    k_w : float
-        K_W of (12) (1/s).
-    k_A : float
-        Thrust AWC gain K_A of (12) (dimensionless).
-    k_gamma : 3x3
-        K_Gamma of (33) (1/s).
-    k_u, k_v : float
-        K_U, K_V of (49) (1/s).
-    derivative_time_constant_s : float
-        Time constant tau_d of the filtered differentiator that gives Gamma_d' and
-        omega_d' (s); see :mod:`quadawc.control.laws`.
-    dynamic_awc_rates : 4 floats
-        Lambda of the dynamic AWC (strategy "dynamic"): the rates (1/s) at which the AW
-        state of W and omega1..3 is recovered.
-    """
-
-    k_omega: tuple = ((0.8915, 0.0, 0.0), (0.0, 0.8915, 0.0), (0.0, 0.0, 0.8915))
-    k_a: tuple[float, float, float] = (7.0, 7.0, 7.0)
-    k_w: float = 0.9019
-    k_A: float = 1.0
-    k_gamma: tuple = ((4.0, 0.0, 0.0), (0.0, 4.0, 0.0), (0.0, 0.0, 4.0))
-    k_u: float = 2.0
-    k_v: float = 2.0
-    derivative_time_constant_s: float = 0.005
-    dynamic_awc_rates: tuple[float, float, float, float] = (5.0, 25.0, 25.0, 25.0)
-
-    def __post_init__(self) -> None:
-        rates = vector("dynamic_awc_rates", self.dynamic_awc_rates, 4)
-        if any(r <= 0 for r in rates):
-            raise ValueError(f"dynamic_awc_rates: must all be positive, got {list(rates)}")
-        object.__setattr__(self, "dynamic_awc_rates", rates)
-        object.__setattr__(self, "k_omega", _matrix3("k_omega", self.k_omega))
-        object.__setattr__(self, "k_gamma", _matrix3("k_gamma", self.k_gamma))
-        if isinstance(self.k_a, (int, float)) and not isinstance(self.k_a, bool):
-            object.__setattr__(self, "k_a", (float(self.k_a),) * 3)
-        k_a = vector("k_a", self.k_a, 3)
-        for v in k_a:
-            if v < 0:
-                raise ValueError(f"k_a: must be >= 0, got {list(k_a)}")
-        object.__setattr__(self, "k_a", k_a)
-        for name in ("k_w", "k_u", "k_v", "derivative_time_constant_s"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
-        object.__setattr__(self, "k_A", non_negative("k_A", self.k_A))
-        for name, values in (("k_A", (self.k_A,)), ("k_a", k_a)):
-            within(name, max(values), LIMITS.awc_gain, "(largest AWC gain)",
-                   "larger gains make the AWC's algebraic loop ill-conditioned (see quadawc.validate.Limits)")
 
 
 @dataclass(frozen=True)
