@@ -16,7 +16,7 @@ import numpy as np
 from quadawc.control.awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, vehicle_box
 from quadawc.control.gains import Gains
 from quadawc.model.sensor import Sensor
-from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, positive, vector, within
+from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, number, positive, vector, within
 from quadawc.strategies import STRATEGIES as _STRATEGIES
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -178,6 +178,13 @@ class Scenario:
         Forces that add up (see :mod:`quadawc.model.wind`).
     start_m, destination_m : 3 floats
         Start (at rest, level) and destination in I (m, k down).
+    ground_z_m : float or None
+        Height of the ground plane z = ground_z_m in I (m, k down: the ground is below
+        everything with a smaller z). The vehicle's sphere touching it ends the flight as
+        ``collided``, and the clearance counts it as a solid; the sensor does not see it.
+        None (the default): no ground, free space below. The paper's scenario has none: its
+        flights of Cases 2 and 3 sink below the pillars' foot (z = 5 m) in the gust, and a
+        ground there would end them (``collided`` at 2.6 s and 2.7 s).
     saturation : bool
         Whether the propellers saturate (False: the commanded wrench acts, Case 1).
     strategy : str
@@ -214,6 +221,7 @@ class Scenario:
     wind: tuple[WindModel, ...] = ()
     start_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     destination_m: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    ground_z_m: float | None = None
     saturation: bool = True
     strategy: str = "paper-static"
     awc_deadzone: str = "box"
@@ -227,6 +235,13 @@ class Scenario:
                              + ("..." if len(str(self.name)) > 60 else ""))
         object.__setattr__(self, "start_m", vector("start_m", self.start_m, 3))
         object.__setattr__(self, "destination_m", vector("destination_m", self.destination_m, 3))
+        if self.ground_z_m is not None:
+            ground = number("ground_z_m", self.ground_z_m)
+            object.__setattr__(self, "ground_z_m", ground)
+            for name in ("start_m", "destination_m"):
+                if getattr(self, name)[2] + self.vehicle.radius_m >= ground:
+                    raise ValueError(f"{name}: z = {getattr(self, name)[2]} m is not above the ground at ground_z_m = "
+                                     f"{ground} m by the vehicle radius {self.vehicle.radius_m} m (z points down)")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "wind", tuple(self.wind))
         for i, obstacle in enumerate(self.obstacles):

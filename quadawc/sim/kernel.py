@@ -35,10 +35,9 @@ from quadawc.model.actuators import has_motor_dynamics
 from quadawc.model.saturation import hover_squared_speed, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
 from quadawc.model.wind import tabulate_wind
-from quadawc.model.world import world_clearance
 from quadawc.sim.layout import (M_CLEARANCE, M_DISTANCE, M_MAX_CMD, M_MAX_SPEED, M_PATH, M_ROWS, M_SATURATED,
                                 M_TERMINATION, M_TILT, M_TIME, RUNNING)
-from quadawc.sim.stages import (actuate, advance, deliver, guide, lag, log_row, measure, nominal_wrench, pose,
+from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, lag, log_row, measure, nominal_wrench, pose,
                                 reference, sense, terminate)
 from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, observe, reachable
 
@@ -196,7 +195,7 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     path_length = 0.0
     while True:
         time = step * h
-        clearance = world_clearance(state[0], state[1], state[2], world) - vehicle.radius
+        gap = clearance(state, world, settings.ground_z, vehicle.radius)
         trig = pose(state, rotation, q_matrix)
         tilt = trig[1] * trig[3]  # c_phi c_theta
         if step % settings.sensor_every == 0:
@@ -230,11 +229,11 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         distance = math.sqrt((state[0] - destination[0]) ** 2 + (state[1] - destination[1]) ** 2
                              + (state[2] - destination[2]) ** 2)
         measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle.max_squared_speed,
-                residual, clearance, rotation[2, 2])
-        termination = terminate(state, distance, clearance, step, settings.max_steps, settings.goal_tolerance)
+                residual, gap, rotation[2, 2])
+        termination = terminate(state, distance, gap, step, settings.max_steps, settings.goal_tolerance)
         if logging and (step % settings.log_every == 0 or termination != RUNNING):  # and the last step
             log_row(log, rows, time, state, wrenches, parts, residual, squared, filter_state, desired, velocities,
-                    n_points, n_inside, wind, distance, clearance)
+                    n_points, n_inside, wind, distance, gap)
             rows += 1
         if termination != RUNNING:
             break

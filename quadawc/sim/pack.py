@@ -42,6 +42,7 @@ class SimulationParams(NamedTuple):
     noise_std: float  # m
     seed: int
     rays_per_azimuth: int  # the sensor's rays of one azimuth (quadawc.model.sensor.rays_per_azimuth)
+    ground_z: float  # m, the ground plane's z in I (k down); inf for none
 
 
 def max_steps(simulation) -> int:
@@ -59,6 +60,7 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
         scenario.saturation,
         float(scenario.sensor.range_m),
         float(scenario.sensor.range_noise_std_m), int(scenario.sensor.seed), rays_per_azimuth(scenario.sensor),
+        math.inf if scenario.ground_z_m is None else float(scenario.ground_z_m),
     )
 
 

@@ -3,6 +3,7 @@
 ==========================  =========================================================  ==============
 step of :func:`run_kernel`  what it does                                               equations
 ==========================  =========================================================  ==============
+:func:`clearance`           the distance to the nearest solid (obstacles, ground)     -
 :func:`pose`                sines and cosines of the attitude, R and Q at it           (3), (9)
 ``scan``, :func:`sense`     a range scan; its points registered in I                   Section 2.2
 ``repulsive_velocity``,     the repulsive, attractive and commanded velocities         (52)-(56)
@@ -43,13 +44,28 @@ from quadawc.model.actuators import motor_step
 from quadawc.model.dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from quadawc.model.integrate import rk4_tuple_trig
 from quadawc.model.saturation import saturate, wrench_from_squared_speeds
+from quadawc.model.world import world_clearance
 from quadawc.sim.layout import (C_AWC, C_CLEARANCE, C_CMD, C_DELIVERED, C_DISTANCE, C_DZ, C_GAMMA_D, C_GUIDANCE,
                                 C_NOMINAL, C_OMEGA_D, C_POINTS, C_RESIDUAL, C_SPEED, C_SPEED_CMD, C_STATE, C_TIME,
                                 C_WIND, C_XD, COLLIDED, DIVERGED, M_CLEARANCE, M_MAX_CMD, M_MAX_SPEED, M_RESIDUAL,
                                 M_SATURATED, M_TILT, REACHED, RUNNING, TIMED_OUT, TIPPED_OVER)
 
-__all__ = ["pose", "sense", "guide", "reference", "nominal_wrench", "actuate", "lag", "deliver", "measure", "terminate",
+__all__ = ["clearance", "pose", "sense", "guide", "reference", "nominal_wrench", "actuate", "lag", "deliver", "measure", "terminate",
            "log_row", "advance"]
+
+
+@inline_jit
+def clearance(state, world, ground_z, radius):
+    """The distance from the vehicle's sphere to the nearest solid, the obstacles or the ground (m).
+
+    The ground is the plane z = ``ground_z`` (k down; inf for none). NaN when the state
+    is not finite, so that :func:`terminate` finds the flight diverged.
+    """
+    gap = world_clearance(state[0], state[1], state[2], world)
+    ground_gap = ground_z - state[2]
+    if ground_gap < gap:
+        gap = ground_gap
+    return gap - radius
 
 
 @inline_jit

@@ -1,4 +1,5 @@
 import dataclasses
+import math
 import json
 import os
 import subprocess
@@ -145,3 +146,30 @@ def test_pure_python_execution_agrees_with_the_compiled_kernel():
         compiled = simulate(paper(case, duration_s=0.25)).data
         np.testing.assert_allclose(np.array(pure[str(case)]), compiled, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(np.array(pure["batch"][case - 1]), compiled, rtol=1e-9, atol=1e-9)
+
+
+def test_a_vehicle_that_cannot_lift_falls_onto_the_ground_and_collides():
+    # Propellers limited to 400 rad/s lift 4 k w^2 = 4.8 N < m g = 9.9 N: from rest, the
+    # vehicle falls with at least (m g - 4.8 N) / m = 5.06 m/s^2 and reaches the ground 1.8 m
+    # below its sphere (z = 2, ground at 4, radius 0.2) within sqrt(2 * 1.8 / 5.06) = 0.84 s.
+    vehicle = quadawc.Vehicle(max_propeller_speed_rad_s=400.0)
+    base = Scenario(vehicle=vehicle, start_m=(0, 0, 2), destination_m=(0, 0, 1),
+                    simulation=Simulation(duration_s=5.0))
+    grounded = simulate(dataclasses.replace(base, ground_z_m=4.0), log="full")
+    assert grounded.termination is Termination.COLLIDED
+    assert 0.5 < grounded.duration_s < 0.85
+    z = grounded.column("z")
+    assert z[-1] + 0.2 == pytest.approx(4.0, abs=0.02)  # the sphere touches the ground
+    # The logged clearance is the ground's (the nearest solid here), and at the start 1.8 m.
+    np.testing.assert_allclose(grounded.column("clearance"), 4.0 - z - 0.2, rtol=0, atol=1e-12)
+    # Without a ground the same vehicle falls through until the flight times out.
+    free = simulate(base, log="summary")
+    assert free.termination is Termination.TIMED_OUT
+    assert free.metrics["min_clearance_m"] == math.inf
+
+
+def test_the_start_must_be_above_the_ground():
+    with pytest.raises(ValueError, match=r"start_m: z = 3.9 m is not above the ground at ground_z_m = 4.0 m"):
+        Scenario(start_m=(0, 0, 3.9), destination_m=(1, 0, 2), ground_z_m=4.0)
+    with pytest.raises(ValueError, match="ground_z_m: "):
+        Scenario(ground_z_m=float("nan"))
