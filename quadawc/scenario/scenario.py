@@ -22,6 +22,9 @@ from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Obstacle, Sphere, encode_world, signed_distance
 
+#: The compiled function's plain-Python body: validating a scenario compiles nothing.
+_signed_distance = getattr(signed_distance, "py_func", signed_distance)
+
 __all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
            "PaperCase", "PAPER_CASES", "paper_case"]
 
@@ -264,7 +267,7 @@ class Scenario:
         for name in ("start_m", "destination_m"):
             point = np.array(getattr(self, name))
             for i in range(world.shape[0]):
-                clearance = signed_distance(point[0], point[1], point[2], world, i)
+                clearance = _signed_distance(point[0], point[1], point[2], world, i)
                 if clearance < self.vehicle.radius_m:
                     kind = type(self.obstacles[i]).__name__.lower()
                     raise ValueError(
