@@ -23,8 +23,9 @@ from __future__ import annotations
 import json
 import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterable, Iterator, NamedTuple, Sequence
 
 import numpy as np
 
@@ -36,6 +37,13 @@ __all__ = ["report", "wilson_interval"]
 _MAX_LEVELS = 12
 _BINS = 8
 _GUST = re.compile(r"wind\[\d+\]\.magnitude_n$")
+_DPI = 150
+_MARKERS = "osD^vP*X"
+# How a run ended, and its colour in terminations.png, in the order the bars stack.
+_TERMINATION_COLORS = {"reached": "#4c9a5a", "timed_out": "#e0b84a", "collided": "#c8553d",
+                       "tipped_over": "#7b4ea3", "diverged": "#555555"}
+_STRATEGY_COLUMNS = ("runs", "arrived", "arrival rate (95 % CI)", "collided", "tipped over", "timed out",
+                     "diverged", "median path (m)", "median time to destination (s)")
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -51,7 +59,10 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
     return low, high
 
 
+# ---------------------------------------------------------------- small helpers
+
 def _finite(value: float) -> float | None:
+    """``value`` as a float, or None where it is missing or not finite."""
     return float(value) if value is not None and math.isfinite(value) else None
 
 
@@ -71,6 +82,7 @@ def _json_ready(value: Any) -> Any:
 
 
 def _distribution(values) -> dict:
+    """Count, median, 10th and 90th percentiles and mean of the finite ``values`` (None for none)."""
     values = np.asarray(values, dtype=float)
     values = values[np.isfinite(values)]
     if values.size == 0:
@@ -79,20 +91,34 @@ def _distribution(values) -> dict:
             "p90": float(np.percentile(values, 90)), "mean": float(values.mean())}
 
 
+def _swept_fields(campaign: dict) -> Iterator[tuple[dict, str]]:
+    """(axis, field) for each field of each axis in ``campaign.json``, in order."""
+    for axis in campaign.get("axes", []):
+        for name in axis.get("fields", []):
+            yield axis, name
+
+
 def _axis_columns(frame, campaign: dict) -> list[tuple[str, str]]:
     """(column, label) of each axis of the campaign that has a scalar column with several values."""
     columns = []
-    for axis in campaign.get("axes", []):
-        for name in axis.get("fields", []):
-            label = axis.get("label") or name
-            if len(axis.get("fields", [])) > 1:
-                label = name
-            candidates = [f"{name}:name", name, f"{name}:azimuth_deg"]
-            for column in candidates:
-                if column in frame.columns and frame[column].nunique(dropna=True) > 1:
-                    columns.append((column, f"{label}: azimuth (deg)" if column.endswith(":azimuth_deg") else label))
-                    break
+    for axis, name in _swept_fields(campaign):
+        label = axis.get("label") or name
+        if len(axis.get("fields", [])) > 1:
+            label = name
+        candidates = [f"{name}:name", name, f"{name}:azimuth_deg"]
+        for column in candidates:
+            if column in frame.columns and frame[column].nunique(dropna=True) > 1:
+                columns.append((column, f"{label}: azimuth (deg)" if column.endswith(":azimuth_deg") else label))
+                break
     return columns
+
+
+def _gust_column(frame, campaign: dict) -> str:
+    """The first swept gust magnitude column, else ``gust_magnitude_n``."""
+    for _, name in _swept_fields(campaign):
+        if _GUST.search(name) and name in frame.columns:
+            return name
+    return "gust_magnitude_n"
 
 
 def _levels(series):
@@ -107,47 +133,450 @@ def _levels(series):
 
 
 def _label_of(column: str, axes: list[tuple[str, str]]) -> str:
+    """The label of ``column`` in tables and figures."""
     for name, label in axes:
         if name == column:
             return label
     return {"gust_magnitude_n": "gust magnitude (N)", "strategy": "strategy"}.get(column, column)
 
 
-def _style(ax) -> None:
-    ax.spines["top"].set_visible(False)
-    ax.spines["right"].set_visible(False)
-    ax.grid(True, alpha=0.3, linewidth=0.6)
-    ax.set_axisbelow(True)
-
-
-def _colors(strategies: Sequence[str]) -> dict[str, Any]:
-    import matplotlib
-
-    palette = matplotlib.colormaps["tab10"]
-    return {s: palette(i % 10) for i, s in enumerate(strategies)}
+def _axis_label(column: str, axes: list[tuple[str, str]], binned: bool) -> str:
+    """The label of ``column``, with ``(binned)`` where its values are grouped into bins."""
+    return _label_of(column, axes) + (" (binned)" if binned else "")
 
 
 def _fmt(value: Any) -> str:
+    """``value`` as a level in tables, JSON keys and tick labels (floats to 4 significant digits)."""
     if isinstance(value, (float, np.floating)):
         return f"{value:.4g}"
     return str(value)
 
 
 def _pct(value: float | None) -> str:
+    """A share as a percentage to 0.1 %, or ``-`` where there is none."""
     return "-" if value is None or not math.isfinite(value) else f"{100.0 * value:.1f} %"
 
 
 def _file_part(column: str) -> str:
+    """``column`` as a part of a file name."""
     return re.sub(r"[^A-Za-z0-9]+", "_", column).strip("_") or "axis"
 
 
-def _gust_column(frame, campaign: dict) -> str:
-    for axis in campaign.get("axes", []):
-        for name in axis.get("fields", []):
-            if _GUST.search(name) and name in frame.columns:
-                return name
-    return "gust_magnitude_n"
+# ---------------------------------------------------------------- figure helpers
 
+def _figure(size: tuple[float, float]):
+    """A new figure of ``size`` (inches) and its one axes.
+
+    No pyplot: no backend is chosen, nothing stays registered.
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    return fig, fig.subplots()
+
+
+def _despine(ax) -> None:
+    """Hide the top and right spines of ``ax``."""
+    ax.spines["top"].set_visible(False)
+    ax.spines["right"].set_visible(False)
+
+
+def _style(ax) -> None:
+    """No top and right spines, a light grid behind the data."""
+    _despine(ax)
+    ax.grid(True, alpha=0.3, linewidth=0.6)
+    ax.set_axisbelow(True)
+
+
+def _colors(strategies: Sequence[str]) -> dict[str, Any]:
+    """A colour of Matplotlib's ``tab10`` per strategy, in order."""
+    import matplotlib
+
+    palette = matplotlib.colormaps["tab10"]
+    return {s: palette(i % 10) for i, s in enumerate(strategies)}
+
+
+def _save(fig, path: Path) -> Path:
+    """Lay ``fig`` out and write it to ``path`` as a PNG at 150 dpi; returns ``path``."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    return path
+
+
+# ---------------------------------------------------------------- the campaign
+
+@dataclass(frozen=True)
+class _Sweep:
+    """What each step of the report reads: the finished runs, and how to name and colour them."""
+
+    frame: Any                    # pandas.DataFrame, a row per run; its ``strategy`` holds the names compared
+    campaign: dict                # campaign.json, or {} where it cannot be read
+    name: str                     # the campaign's name, in every title
+    axes: list[tuple[str, str]]   # (column, label) of each swept axis with several values
+    strategies: list[str]         # sorted
+    colors: dict[str, Any]        # strategy -> Matplotlib colour
+
+
+def _read_runs(results_dir: Path) -> tuple[Any, dict]:
+    """The finished runs of ``results_dir`` and its ``campaign.json`` ({} where it cannot be read).
+
+    Raises
+    ------
+    SweepError
+        If ``results_dir`` holds no finished runs.
+    """
+    frame = read_results(results_dir)
+    if frame.empty or "reached" not in frame.columns:
+        raise SweepError(f"{results_dir}: no finished runs to report on")
+    try:
+        campaign = read_campaign(results_dir)
+    except SweepError:
+        campaign = {}
+    return frame, campaign
+
+
+def _describe_sweep(frame, campaign: dict, default_name: str) -> _Sweep:
+    """The runs with the strategy names the report compares, the swept axes and a colour per strategy."""
+    axes = _axis_columns(frame, campaign)
+    if "strategy:name" in frame.columns:
+        # An axis over the strategy with names (e.g. with the AWC's reading and gains beside it,
+        # `fields = ["strategy", "awc_deadzone", ...]`): its names are what the report compares.
+        frame = frame.assign(strategy=frame["strategy:name"].astype(str))
+    strategies = sorted(frame["strategy"].unique())
+    return _Sweep(frame=frame, campaign=campaign, name=campaign.get("name", default_name), axes=axes,
+                  strategies=strategies, colors=_colors(strategies))
+
+
+# ---------------------------------------------------------------- per strategy
+
+def _strategy_row(runs) -> dict:
+    """Of one strategy's ``runs``: counts, arrival rate with its 95 % Wilson interval, terminations, distributions."""
+    reached = runs[runs["reached"]]
+    low, high = wilson_interval(int(runs["reached"].sum()), len(runs))
+    return {
+        "runs": int(len(runs)),
+        "reached": int(runs["reached"].sum()),
+        "arrival_rate": float(runs["reached"].mean()),
+        "arrival_rate_ci95": [low, high],
+        "terminations": {k: int(v) for k, v in runs["termination"].value_counts().sort_index().items()},
+        "path_length_m": _distribution(reached["path_length_m"]),
+        "time_to_destination_s": _distribution(reached["time_to_destination_s"]),
+        "time_saturated_s": _distribution(runs["time_saturated_s"]),
+        "max_tilt_deg": _distribution(np.degrees(runs["max_tilt_rad"].to_numpy(dtype=float))),
+        "min_clearance_m": _distribution(runs["min_clearance_m"]),
+    }
+
+
+def _per_strategy(sweep: _Sweep) -> dict[str, dict]:
+    """:func:`_strategy_row` of each strategy, in order."""
+    frame = sweep.frame
+    return {strategy: _strategy_row(frame[frame["strategy"] == strategy]) for strategy in sweep.strategies}
+
+
+def _plot_path_lengths(sweep: _Sweep, path: Path) -> Path:
+    """``path_length.png``: per strategy, the path lengths of the runs that arrived (violin, box, points)."""
+    frame, strategies, colors = sweep.frame, sweep.strategies, sweep.colors
+    fig, ax = _figure((7.5, 4.6))
+    positions = np.arange(1, len(strategies) + 1)
+    rng = np.random.default_rng(0)
+    for position, strategy in zip(positions, strategies):
+        values = frame[(frame["strategy"] == strategy) & frame["reached"]]["path_length_m"].to_numpy(dtype=float)
+        total = int((frame["strategy"] == strategy).sum())
+        if values.size == 0:
+            ax.text(position, 0.5, "none\narrived", ha="center", va="center", transform=ax.get_xaxis_transform(),
+                    color="0.4", fontsize=9)
+            continue
+        if values.size > 1:
+            violin = ax.violinplot([values], positions=[position], widths=0.8, showextrema=False)
+            for body in violin["bodies"]:
+                body.set_facecolor(colors[strategy])
+                body.set_alpha(0.25)
+        ax.boxplot([values], positions=[position], widths=0.25, showfliers=False,
+                   medianprops={"color": "black"}, boxprops={"color": colors[strategy]},
+                   whiskerprops={"color": colors[strategy]}, capprops={"color": colors[strategy]})
+        if values.size <= 400:
+            jitter = rng.uniform(-0.12, 0.12, size=values.size)
+            ax.scatter(position + jitter, values, s=9, color=colors[strategy], alpha=0.6, linewidths=0, zorder=3)
+        ax.text(position, 1.0, f"{values.size}/{total} arrived", ha="center", va="bottom",
+                transform=ax.get_xaxis_transform(), fontsize=8, color="0.3")
+    ax.set_xticks(positions, strategies, rotation=20 if len(strategies) > 4 else 0)
+    ax.set_ylabel("path length (m)")
+    ax.set_title(f"{sweep.name}: path length of the runs that arrived", fontsize=11, pad=16)
+    _style(ax)
+    return _save(fig, path)
+
+
+def _plot_terminations(sweep: _Sweep, per_strategy: dict[str, dict], path: Path) -> Path:
+    """``terminations.png``: per strategy, a bar of the shares of its runs by how they ended."""
+    from matplotlib.ticker import PercentFormatter
+
+    strategies = sweep.strategies
+    fig, ax = _figure((7.5, 0.6 * len(strategies) + 1.6))
+    left = np.zeros(len(strategies))
+    for label, color in _TERMINATION_COLORS.items():
+        shares = np.array([per_strategy[s]["terminations"].get(label, 0) / per_strategy[s]["runs"]
+                           for s in strategies])
+        if not shares.any():
+            continue
+        ax.barh(strategies, shares, left=left, color=color, label=label.replace("_", " "), height=0.6)
+        left += shares
+    ax.set_xlim(0, 1)
+    ax.xaxis.set_major_formatter(PercentFormatter(1.0))
+    ax.invert_yaxis()
+    ax.set_title(f"{sweep.name}: how the runs ended", fontsize=11)
+    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.18 if len(strategies) > 2 else -0.3),
+              fontsize=8)
+    _despine(ax)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------- arrival against gust
+
+class _Curve(NamedTuple):
+    """One strategy's arrival rate at each gust level."""
+
+    level: np.ndarray    # gust level (N, or a bin's midpoint)
+    rate: np.ndarray     # share of the runs at the level that arrived
+    runs: np.ndarray     # runs at the level
+    bounds: np.ndarray   # (levels, 2): the rate's 95 % Wilson interval
+
+
+class _GustCurves(NamedTuple):
+    """Arrival rate against gust magnitude, per strategy."""
+
+    column: str                  # the result column of the gust magnitude
+    binned: bool                 # whether its values are grouped into bins
+    levels: np.ndarray           # every level of the column, sorted
+    runs_per_point: str          # "4 runs per point", or a range such as "3-4 runs per point"
+    curves: dict[str, _Curve]    # of each strategy with runs at some level, in order
+
+
+def _arrival_vs_gust(sweep: _Sweep) -> _GustCurves:
+    """Per strategy, the runs and the arrival rate (with its 95 % Wilson interval) at each gust level."""
+    frame = sweep.frame
+    column = _gust_column(frame, sweep.campaign)
+    levels, binned = _levels(frame[column])
+    grouped = frame.assign(_gust=levels).groupby(["strategy", "_gust"])["reached"].agg(["sum", "size"])
+    curves = {}
+    for strategy in sweep.strategies:
+        if strategy not in grouped.index.get_level_values(0):
+            continue
+        rows = grouped.loc[strategy]
+        curves[strategy] = _Curve(
+            level=rows.index.to_numpy(dtype=float), rate=(rows["sum"] / rows["size"]).to_numpy(dtype=float),
+            runs=rows["size"].to_numpy(),
+            bounds=np.array([wilson_interval(int(s), int(n)) for s, n in zip(rows["sum"], rows["size"])]))
+    counts = grouped["size"].unique()
+    per_point = f"{int(counts[0])} runs per point" if len(counts) == 1 else \
+        f"{int(counts.min())}-{int(counts.max())} runs per point"
+    return _GustCurves(column=column, binned=binned, levels=np.sort(np.unique(levels.to_numpy(dtype=float))),
+                       runs_per_point=per_point, curves=curves)
+
+
+def _gust_table(gust: _GustCurves) -> dict:
+    """What ``summary.json`` says of arrival against gust: per strategy and level, rate, runs and interval."""
+    by_strategy = {
+        strategy: {_fmt(float(v)): {"arrival_rate": float(r), "runs": int(n), "ci95": [float(b[0]), float(b[1])]}
+                   for v, r, n, b in zip(curve.level, curve.rate, curve.runs, curve.bounds)}
+        for strategy, curve in gust.curves.items()}
+    return {"column": gust.column, "binned": gust.binned, "by_strategy": by_strategy}
+
+
+def _plot_arrival_vs_gust(sweep: _Sweep, gust: _GustCurves, path: Path) -> Path:
+    """``arrival_vs_gust.png``: a line per strategy, with its 95 % Wilson intervals as error bars."""
+    from matplotlib.ticker import PercentFormatter
+
+    fig, ax = _figure((8.5, 4.6))
+    spacing = float(np.min(np.diff(gust.levels))) if gust.levels.size > 1 else 1.0
+    count = len(sweep.strategies)
+    for k, strategy in enumerate(sweep.strategies):
+        if strategy not in gust.curves:
+            continue
+        curve = gust.curves[strategy]
+        # Dodge the strategies sideways a little, so that equal curves stay visible.
+        dodge = 0.06 * spacing * (k - 0.5 * (count - 1)) if count > 1 else 0.0
+        error = [np.maximum(curve.rate - curve.bounds[:, 0], 0.0), np.maximum(curve.bounds[:, 1] - curve.rate, 0.0)]
+        ax.errorbar(curve.level + dodge, curve.rate, yerr=error, color=sweep.colors[strategy], label=strategy,
+                    linewidth=2, marker=_MARKERS[k % len(_MARKERS)], markersize=6, capsize=3, elinewidth=1,
+                    alpha=0.9)
+    ax.set_xlabel(_axis_label(gust.column, sweep.axes, gust.binned))
+    ax.set_ylabel("arrival rate")
+    ax.set_ylim(-0.03, 1.03)
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+    ax.set_title(f"{sweep.name}: arrival rate against gust magnitude\n"
+                 f"({gust.runs_per_point}; bars: 95 % Wilson interval)", fontsize=11)
+    _style(ax)
+    ax.legend(title="strategy", frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------- heat map
+
+class _HeatMap(NamedTuple):
+    """Arrival rate over two columns."""
+
+    x: str           # column across
+    y: str           # column down
+    x_binned: bool   # whether x's values are grouped into bins
+    y_binned: bool
+    rates: Any       # pandas.DataFrame of the arrival rate: index the y levels, columns the x levels
+    sizes: Any       # the same frame of the runs in each cell
+
+
+def _heatmap_columns(sweep: _Sweep, heatmap: tuple[str, str] | None) -> tuple[str, str] | None:
+    """The heat map's (x, y): ``heatmap``, else the first two swept axes (the strategy second where
+    only one axis is swept); None for no heat map.
+
+    Raises
+    ------
+    SweepError
+        If a column of ``heatmap`` does not exist.
+    """
+    frame = sweep.frame
+    if heatmap is not None:
+        x, y = heatmap
+        for column in (x, y):
+            if column not in frame.columns:
+                raise SweepError(f"--heatmap: no column {column!r}; columns are {', '.join(frame.columns)}")
+    else:
+        candidates = [c for c, _ in sweep.axes]
+        if len(candidates) < 2 and "strategy" not in candidates and frame["strategy"].nunique() > 1:
+            candidates.append("strategy")
+        if len(candidates) < 2:
+            return None
+        x, y = candidates[0], candidates[1]
+    return (x, y) if x != y else None
+
+
+def _arrival_over(sweep: _Sweep, x: str, y: str) -> _HeatMap:
+    """Arrival rate and runs in each cell of the levels of ``x`` and ``y``."""
+    frame = sweep.frame
+    x_levels, x_binned = _levels(frame[x])
+    y_levels, y_binned = _levels(frame[y])
+    table = frame.assign(_x=x_levels, _y=y_levels).groupby(["_y", "_x"])["reached"].agg(["mean", "size"])
+    return _HeatMap(x=x, y=y, x_binned=x_binned, y_binned=y_binned, rates=table["mean"].unstack("_x"),
+                    sizes=table["size"].unstack("_x"))
+
+
+def _heatmap_table(heat: _HeatMap) -> dict:
+    """What ``summary.json`` says of the heat map: its columns, and the arrival rate by y then x level."""
+    rates = heat.rates
+    return {"x": heat.x, "y": heat.y,
+            "arrival_rate": {_fmt(y): {_fmt(x): _finite(rates.at[y, x]) for x in rates.columns}
+                             for y in rates.index}}
+
+
+def _plot_heatmap(sweep: _Sweep, heat: _HeatMap, out: Path) -> Path:
+    """``heatmap_<x>_<y>.png``: the arrival rate and runs of each cell, coloured red to green."""
+    import pandas as pd
+    from matplotlib.ticker import PercentFormatter
+
+    rates, sizes = heat.rates, heat.sizes
+    fig, ax = _figure((max(5.5, 0.9 * rates.shape[1] + 3), max(3.5, 0.55 * rates.shape[0] + 2)))
+    numeric_y = pd.api.types.is_numeric_dtype(rates.index) and not pd.api.types.is_bool_dtype(rates.index)
+    image = ax.imshow(rates.to_numpy(dtype=float), cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto",
+                      origin="lower" if numeric_y else "upper")
+    for i in range(rates.shape[0]):
+        for j in range(rates.shape[1]):
+            value = rates.iat[i, j]
+            if np.isfinite(value):
+                ax.text(j, i, f"{100 * value:.0f}%\n(n={int(sizes.iat[i, j])})", ha="center", va="center",
+                        fontsize=7 if rates.size > 30 else 8,
+                        color="white" if value < 0.15 or value > 0.85 else "black")
+    ax.set_xticks(range(rates.shape[1]), [_fmt(v) for v in rates.columns], rotation=30 if rates.shape[1] > 6 else 0)
+    ax.set_yticks(range(rates.shape[0]), [_fmt(v) for v in rates.index])
+    ax.set_xlabel(_axis_label(heat.x, sweep.axes, heat.x_binned))
+    ax.set_ylabel(_axis_label(heat.y, sweep.axes, heat.y_binned))
+    colorbar = fig.colorbar(image, ax=ax, format=PercentFormatter(1.0))
+    colorbar.set_label("arrival rate")
+    ax.set_title(f"{sweep.name}: arrival rate", fontsize=11)
+    return _save(fig, out / f"heatmap_{_file_part(heat.x)}_{_file_part(heat.y)}.png")
+
+
+# ---------------------------------------------------------------- summary.json and summary.md
+
+def _summary(sweep: _Sweep, per_strategy: dict[str, dict], gust: _GustCurves, heat: _HeatMap | None,
+             figures: list[Path]) -> dict:
+    """What ``summary.json`` holds."""
+    frame, campaign = sweep.frame, sweep.campaign
+    return {
+        "campaign": sweep.name,
+        "description": campaign.get("description", ""),
+        "runs": int(len(frame)),
+        "total_runs": campaign.get("total_runs"),
+        "complete": campaign.get("total_runs") in (None, len(frame)),
+        "axes": [c for c, _ in sweep.axes],
+        "strategies": per_strategy,
+        "arrival_vs_gust": _gust_table(gust),
+        "heatmap": _heatmap_table(heat) if heat is not None else None,
+        "figures": [p.name for p in figures],
+    }
+
+
+def _markdown_table(corner: str, columns: Sequence[str], rows: Iterable[tuple[Any, Sequence[str]]]) -> list[str]:
+    """The lines of a Markdown table: a header of ``corner`` and ``columns``, then a row per (label, cells)."""
+    lines = [f"| {corner} | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
+    return lines + [f"| {label} | " + " | ".join(cells) + " |" for label, cells in rows]
+
+
+def _strategy_lines(per_strategy: dict[str, dict]) -> list[str]:
+    """The table of runs, arrivals and terminations, and median path and time, per strategy."""
+    rows = []
+    for strategy, row in per_strategy.items():
+        terminations = row["terminations"]
+        low, high = row["arrival_rate_ci95"]
+        path_median = row["path_length_m"]["median"]
+        time_median = row["time_to_destination_s"]["median"]
+        rows.append((strategy, [
+            str(row["runs"]), str(row["reached"]), f"{_pct(row['arrival_rate'])} ({_pct(low)} to {_pct(high)})",
+            *(str(terminations.get(k, 0)) for k in ("collided", "tipped_over", "timed_out", "diverged")),
+            "-" if path_median is None else f"{path_median:.3f}",
+            "-" if time_median is None else f"{time_median:.2f}"]))
+    return _markdown_table("strategy", _STRATEGY_COLUMNS, rows)
+
+
+def _gust_lines(table: dict, strategies: list[str], axes: list[tuple[str, str]]) -> list[str]:
+    """The section of the arrival rate against gust magnitude: a row per level, a column per strategy."""
+    by_strategy = table["by_strategy"]
+    levels = sorted({v for rates in by_strategy.values() for v in rates}, key=float)
+    rows = [(level, [_pct(by_strategy.get(s, {}).get(level, {}).get("arrival_rate")) for s in strategies])
+            for level in levels]
+    return [f"## Arrival rate against {_axis_label(table['column'], axes, table['binned'])}", "",
+            *_markdown_table(_label_of(table["column"], axes), strategies, rows)]
+
+
+def _heatmap_lines(heat: dict, axes: list[tuple[str, str]]) -> list[str]:
+    """The section of the heat map's arrival rates: a row per y level, a column per x level."""
+    rates = heat["arrival_rate"]
+    xs = list(next(iter(rates.values())).keys()) if rates else []
+    rows = [(y, [_pct(row.get(x)) for x in xs]) for y, row in rates.items()]
+    return [f"## Arrival rate over {_label_of(heat['x'], axes)} (columns) and {_label_of(heat['y'], axes)} (rows)",
+            "", *_markdown_table(_label_of(heat["y"], axes), xs, rows)]
+
+
+def _markdown(summary: dict, axes: list[tuple[str, str]]) -> str:
+    """What ``summary.md`` holds: the tables of ``summary`` and links to the figures."""
+    name, runs, total = summary["campaign"], summary["runs"], summary["total_runs"]
+    lines = [f"# Sweep report: {name}", ""]
+    if summary["description"]:
+        lines += [summary["description"], ""]
+    lines += [f"{runs} runs" + (f" of {total}" if total and total != runs else "") + ".", ""]
+    lines += _strategy_lines(summary["strategies"])
+    lines += ["", *_gust_lines(summary["arrival_vs_gust"], list(summary["strategies"]), axes)]
+    if summary["heatmap"] is not None:
+        lines += ["", *_heatmap_lines(summary["heatmap"], axes)]
+    lines += ["", "## Figures", ""] + [f"![{Path(figure).stem}]({figure})" for figure in summary["figures"]]
+    return "\n".join(lines) + "\n"
+
+
+def _write_summaries(out: Path, summary: dict, markdown: str) -> list[Path]:
+    """Write ``summary.md`` and ``summary.json`` into ``out``; their paths."""
+    (out / "summary.md").write_text(markdown)
+    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False) + "\n")
+    return [out / "summary.md", out / "summary.json"]
+
+
+# ---------------------------------------------------------------- the report
 
 def report(results_dir: str | Path, out_dir: str | Path | None = None,
            heatmap: tuple[str, str] | None = None) -> dict:
@@ -173,246 +602,21 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     SweepError
         If ``results_dir`` holds no results, or a ``heatmap`` column does not exist.
     """
-    import matplotlib
-    import pandas as pd
-    from matplotlib.figure import Figure  # no pyplot: no backend is chosen, nothing stays registered
-
     results_dir = Path(results_dir)
-    frame = read_results(results_dir)
-    if frame.empty or "reached" not in frame.columns:
-        raise SweepError(f"{results_dir}: no finished runs to report on")
-    try:
-        campaign = read_campaign(results_dir)
-    except SweepError:
-        campaign = {}
+    frame, campaign = _read_runs(results_dir)
     out = Path(out_dir) if out_dir is not None else results_dir / "report"
     out.mkdir(parents=True, exist_ok=True)
-    files: list[Path] = []
-    axes = _axis_columns(frame, campaign)
-    if "strategy:name" in frame.columns:
-        # An axis over the strategy with names (e.g. with the AWC's reading and gains beside it,
-        # `fields = ["strategy", "awc_deadzone", ...]`): its names are what the report compares.
-        frame = frame.assign(strategy=frame["strategy:name"].astype(str))
-    strategies = sorted(frame["strategy"].unique())
-    colors = _colors(strategies)
-    name = campaign.get("name", results_dir.name)
-
-    # ------------------------------------------------------------ per strategy
-    per_strategy = {}
-    for strategy in strategies:
-        runs = frame[frame["strategy"] == strategy]
-        reached = runs[runs["reached"]]
-        low, high = wilson_interval(int(runs["reached"].sum()), len(runs))
-        per_strategy[strategy] = {
-            "runs": int(len(runs)),
-            "reached": int(runs["reached"].sum()),
-            "arrival_rate": float(runs["reached"].mean()),
-            "arrival_rate_ci95": [low, high],
-            "terminations": {k: int(v) for k, v in runs["termination"].value_counts().sort_index().items()},
-            "path_length_m": _distribution(reached["path_length_m"]),
-            "time_to_destination_s": _distribution(reached["time_to_destination_s"]),
-            "time_saturated_s": _distribution(runs["time_saturated_s"]),
-            "max_tilt_deg": _distribution(np.degrees(runs["max_tilt_rad"].to_numpy(dtype=float))),
-            "min_clearance_m": _distribution(runs["min_clearance_m"]),
-        }
-
-    # ------------------------------------------------------------ arrival against gust
-    gust = _gust_column(frame, campaign)
-    gust_levels, gust_binned = _levels(frame[gust])
-    grouped = frame.assign(_gust=gust_levels).groupby(["strategy", "_gust"])["reached"].agg(["sum", "size"])
-    arrival_vs_gust: dict[str, dict] = {}
-    fig = Figure(figsize=(8.5, 4.6))
-    ax = fig.subplots()
-    levels_x = np.sort(np.unique(gust_levels.to_numpy(dtype=float)))
-    spacing = float(np.min(np.diff(levels_x))) if levels_x.size > 1 else 1.0
-    markers = "osD^vP*X"
-    for k, strategy in enumerate(strategies):
-        rows = grouped.loc[strategy] if strategy in grouped.index.get_level_values(0) else None
-        if rows is None:
-            continue
-        x = rows.index.to_numpy(dtype=float)
-        # Dodge the strategies sideways a little, so that equal curves stay visible.
-        dodge = 0.06 * spacing * (k - 0.5 * (len(strategies) - 1)) if len(strategies) > 1 else 0.0
-        rate = (rows["sum"] / rows["size"]).to_numpy(dtype=float)
-        bounds = np.array([wilson_interval(int(s), int(n)) for s, n in zip(rows["sum"], rows["size"])])
-        arrival_vs_gust[strategy] = {
-            _fmt(float(v)): {"arrival_rate": float(r), "runs": int(n), "ci95": [float(b[0]), float(b[1])]}
-            for v, r, n, b in zip(x, rate, rows["size"], bounds)}
-        ax.errorbar(x + dodge, rate, yerr=[np.maximum(rate - bounds[:, 0], 0.0), np.maximum(bounds[:, 1] - rate, 0.0)], color=colors[strategy],
-                    label=strategy, linewidth=2, marker=markers[k % len(markers)], markersize=6, capsize=3,
-                    elinewidth=1, alpha=0.9)
-    counts = grouped["size"].unique()
-    per_point = f"{int(counts[0])} runs per point" if len(counts) == 1 else f"{int(counts.min())}-{int(counts.max())} runs per point"
-    ax.set_xlabel(_label_of(gust, axes) + (" (binned)" if gust_binned else ""))
-    ax.set_ylabel("arrival rate")
-    ax.set_ylim(-0.03, 1.03)
-    ax.yaxis.set_major_formatter(matplotlib.ticker.PercentFormatter(1.0))
-    ax.set_title(f"{name}: arrival rate against gust magnitude\n({per_point}; bars: 95 % Wilson interval)",
-                 fontsize=11)
-    _style(ax)
-    ax.legend(title="strategy", frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    path = out / "arrival_vs_gust.png"
-    fig.savefig(path, dpi=150)
-    files.append(path)
-
-    # ------------------------------------------------------------ path lengths
-    fig = Figure(figsize=(7.5, 4.6))
-    ax = fig.subplots()
-    data = [frame[(frame["strategy"] == s) & frame["reached"]]["path_length_m"].to_numpy(dtype=float)
-            for s in strategies]
-    positions = np.arange(1, len(strategies) + 1)
-    rng = np.random.default_rng(0)
-    for position, strategy, values in zip(positions, strategies, data):
-        total = int((frame["strategy"] == strategy).sum())
-        if values.size == 0:
-            ax.text(position, 0.5, "none\narrived", ha="center", va="center", transform=ax.get_xaxis_transform(),
-                    color="0.4", fontsize=9)
-            continue
-        if values.size > 1:
-            violin = ax.violinplot([values], positions=[position], widths=0.8, showextrema=False)
-            for body in violin["bodies"]:
-                body.set_facecolor(colors[strategy])
-                body.set_alpha(0.25)
-        ax.boxplot([values], positions=[position], widths=0.25, showfliers=False,
-                   medianprops={"color": "black"}, boxprops={"color": colors[strategy]},
-                   whiskerprops={"color": colors[strategy]}, capprops={"color": colors[strategy]})
-        jitter = rng.uniform(-0.12, 0.12, size=values.size) if values.size <= 400 else None
-        if jitter is not None:
-            ax.scatter(position + jitter, values, s=9, color=colors[strategy], alpha=0.6, linewidths=0, zorder=3)
-        ax.text(position, 1.0, f"{values.size}/{total} arrived", ha="center", va="bottom",
-                transform=ax.get_xaxis_transform(), fontsize=8, color="0.3")
-    ax.set_xticks(positions, strategies, rotation=20 if len(strategies) > 4 else 0)
-    ax.set_ylabel("path length (m)")
-    ax.set_title(f"{name}: path length of the runs that arrived", fontsize=11, pad=16)
-    _style(ax)
-    fig.tight_layout()
-    path = out / "path_length.png"
-    fig.savefig(path, dpi=150)
-    files.append(path)
-
-    # ------------------------------------------------------------ terminations
-    order = ["reached", "timed_out", "collided", "tipped_over", "diverged"]
-    shade = {"reached": "#4c9a5a", "timed_out": "#e0b84a", "collided": "#c8553d", "tipped_over": "#7b4ea3",
-             "diverged": "#555555"}
-    fig = Figure(figsize=(7.5, 0.6 * len(strategies) + 1.6))
-    ax = fig.subplots()
-    left = np.zeros(len(strategies))
-    for label in order:
-        shares = np.array([per_strategy[s]["terminations"].get(label, 0) / per_strategy[s]["runs"]
-                           for s in strategies])
-        if not shares.any():
-            continue
-        ax.barh(strategies, shares, left=left, color=shade[label], label=label.replace("_", " "), height=0.6)
-        left += shares
-    ax.set_xlim(0, 1)
-    ax.xaxis.set_major_formatter(matplotlib.ticker.PercentFormatter(1.0))
-    ax.invert_yaxis()
-    ax.set_title(f"{name}: how the runs ended", fontsize=11)
-    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.18 if len(strategies) > 2 else -0.3),
-              fontsize=8)
-    ax.spines["top"].set_visible(False)
-    ax.spines["right"].set_visible(False)
-    fig.tight_layout()
-    path = out / "terminations.png"
-    fig.savefig(path, dpi=150)
-    files.append(path)
-
-    # ------------------------------------------------------------ heat map
-    heat: dict | None = None
-    if heatmap is not None:
-        x_col, y_col = heatmap
-        for column in (x_col, y_col):
-            if column not in frame.columns:
-                raise SweepError(f"--heatmap: no column {column!r}; columns are {', '.join(frame.columns)}")
-    else:
-        candidates = [c for c, _ in axes]
-        if len(candidates) < 2 and "strategy" not in candidates and frame["strategy"].nunique() > 1:
-            candidates.append("strategy")
-        x_col, y_col = (candidates[0], candidates[1]) if len(candidates) >= 2 else (None, None)
-    if x_col is not None and x_col != y_col:
-        x_levels, x_binned = _levels(frame[x_col])
-        y_levels, y_binned = _levels(frame[y_col])
-        table = frame.assign(_x=x_levels, _y=y_levels).groupby(["_y", "_x"])["reached"].agg(["mean", "size"])
-        rates = table["mean"].unstack("_x")
-        sizes = table["size"].unstack("_x")
-        fig = Figure(figsize=(max(5.5, 0.9 * rates.shape[1] + 3), max(3.5, 0.55 * rates.shape[0] + 2)))
-        ax = fig.subplots()
-        numeric_y = pd.api.types.is_numeric_dtype(rates.index) and not pd.api.types.is_bool_dtype(rates.index)
-        image = ax.imshow(rates.to_numpy(dtype=float), cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto",
-                          origin="lower" if numeric_y else "upper")
-        for i in range(rates.shape[0]):
-            for j in range(rates.shape[1]):
-                value = rates.iat[i, j]
-                if np.isfinite(value):
-                    ax.text(j, i, f"{100 * value:.0f}%\n(n={int(sizes.iat[i, j])})", ha="center", va="center",
-                            fontsize=7 if rates.size > 30 else 8,
-                            color="white" if value < 0.15 or value > 0.85 else "black")
-        ax.set_xticks(range(rates.shape[1]), [_fmt(v) for v in rates.columns],
-                      rotation=30 if rates.shape[1] > 6 else 0)
-        ax.set_yticks(range(rates.shape[0]), [_fmt(v) for v in rates.index])
-        ax.set_xlabel(_label_of(x_col, axes) + (" (binned)" if x_binned else ""))
-        ax.set_ylabel(_label_of(y_col, axes) + (" (binned)" if y_binned else ""))
-        colorbar = fig.colorbar(image, ax=ax, format=matplotlib.ticker.PercentFormatter(1.0))
-        colorbar.set_label("arrival rate")
-        ax.set_title(f"{name}: arrival rate", fontsize=11)
-        fig.tight_layout()
-        path = out / f"heatmap_{_file_part(x_col)}_{_file_part(y_col)}.png"
-        fig.savefig(path, dpi=150)
-        files.append(path)
-        heat = {"x": x_col, "y": y_col,
-                "arrival_rate": {_fmt(y): {_fmt(x): _finite(rates.at[y, x]) for x in rates.columns}
-                                 for y in rates.index}}
-
-    # ------------------------------------------------------------ tables
-    summary = {
-        "campaign": name,
-        "description": campaign.get("description", ""),
-        "runs": int(len(frame)),
-        "total_runs": campaign.get("total_runs"),
-        "complete": campaign.get("total_runs") in (None, len(frame)),
-        "axes": [c for c, _ in axes],
-        "strategies": per_strategy,
-        "arrival_vs_gust": {"column": gust, "binned": gust_binned, "by_strategy": arrival_vs_gust},
-        "heatmap": heat,
-        "figures": [p.name for p in files],
-    }
-    lines = [f"# Sweep report: {name}", ""]
-    if summary["description"]:
-        lines += [summary["description"], ""]
-    total = summary["total_runs"]
-    lines += [f"{len(frame)} runs" + (f" of {total}" if total and total != len(frame) else "") + ".", ""]
-    lines += ["| strategy | runs | arrived | arrival rate (95 % CI) | collided | tipped over | timed out | "
-              "diverged | median path (m) | median time to destination (s) |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
-    for strategy, row in per_strategy.items():
-        t = row["terminations"]
-        low, high = row["arrival_rate_ci95"]
-        path_median = row["path_length_m"]["median"]
-        time_median = row["time_to_destination_s"]["median"]
-        lines.append(
-            f"| {strategy} | {row['runs']} | {row['reached']} | {_pct(row['arrival_rate'])} "
-            f"({_pct(low)} to {_pct(high)}) | {t.get('collided', 0)} | {t.get('tipped_over', 0)} | "
-            f"{t.get('timed_out', 0)} | {t.get('diverged', 0)} | "
-            f"{'-' if path_median is None else f'{path_median:.3f}'} | "
-            f"{'-' if time_median is None else f'{time_median:.2f}'} |")
-    levels = sorted({v for table in arrival_vs_gust.values() for v in table}, key=float)
-    lines += ["", f"## Arrival rate against {_label_of(gust, axes)}" + (" (binned)" if gust_binned else ""), "",
-              "| " + _label_of(gust, axes) + " | " + " | ".join(strategies) + " |",
-              "|---|" + "---|" * len(strategies)]
-    for level in levels:
-        cells = [_pct(arrival_vs_gust.get(s, {}).get(level, {}).get("arrival_rate")) for s in strategies]
-        lines.append(f"| {level} | " + " | ".join(cells) + " |")
-    if heat is not None:
-        xs = list(next(iter(heat["arrival_rate"].values())).keys()) if heat["arrival_rate"] else []
-        lines += ["", f"## Arrival rate over {_label_of(heat['x'], axes)} (columns) and "
-                      f"{_label_of(heat['y'], axes)} (rows)", "",
-                  "| " + _label_of(heat["y"], axes) + " | " + " | ".join(xs) + " |", "|---|" + "---|" * len(xs)]
-        for y, row in heat["arrival_rate"].items():
-            lines.append(f"| {y} | " + " | ".join(_pct(row.get(x)) for x in xs) + " |")
-    lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.name})" for p in files]
-    markdown = "\n".join(lines) + "\n"
-    (out / "summary.md").write_text(markdown)
-    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False) + "\n")
-    files = [out / "summary.md", out / "summary.json", *files]
+    sweep = _describe_sweep(frame, campaign, results_dir.name)
+    per_strategy = _per_strategy(sweep)
+    gust = _arrival_vs_gust(sweep)
+    figures = [_plot_arrival_vs_gust(sweep, gust, out / "arrival_vs_gust.png"),
+               _plot_path_lengths(sweep, out / "path_length.png"),
+               _plot_terminations(sweep, per_strategy, out / "terminations.png")]
+    heat, columns = None, _heatmap_columns(sweep, heatmap)
+    if columns is not None:
+        heat = _arrival_over(sweep, *columns)
+        figures.append(_plot_heatmap(sweep, heat, out))
+    summary = _summary(sweep, per_strategy, gust, heat, figures)
+    markdown = _markdown(summary, sweep.axes)
+    files = [*_write_summaries(out, summary, markdown), *figures]
     return {"out": str(out), "files": [str(p) for p in files], "summary": summary, "summary_markdown": markdown}
