@@ -605,14 +605,15 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     results_dir = Path(results_dir)
     frame, campaign = _read_runs(results_dir)
     out = Path(out_dir) if out_dir is not None else results_dir / "report"
-    out.mkdir(parents=True, exist_ok=True)
     sweep = _describe_sweep(frame, campaign, results_dir.name)
+    columns = _heatmap_columns(sweep, heatmap)  # a bad column fails before anything is written
+    out.mkdir(parents=True, exist_ok=True)
     per_strategy = _per_strategy(sweep)
     gust = _arrival_vs_gust(sweep)
     figures = [_plot_arrival_vs_gust(sweep, gust, out / "arrival_vs_gust.png"),
                _plot_path_lengths(sweep, out / "path_length.png"),
                _plot_terminations(sweep, per_strategy, out / "terminations.png")]
-    heat, columns = None, _heatmap_columns(sweep, heatmap)
+    heat = None
     if columns is not None:
         heat = _arrival_over(sweep, *columns)
         figures.append(_plot_heatmap(sweep, heat, out))

@@ -67,6 +67,10 @@ def test_report_on_the_example_writes_tables_and_figures(example_results, tmp_pa
     assert other["summary"]["heatmap"]["x"] == "wind[0].direction:azimuth_deg"
     with pytest.raises(SweepError, match="no column 'nope'"):
         report(example_results, tmp_path / "r", heatmap=("nope", "strategy"))
+    # A bad column is refused before any file is written.
+    with pytest.raises(SweepError, match="no column 'nope'"):
+        report(example_results, tmp_path / "fresh", heatmap=("nope", "strategy"))
+    assert not (tmp_path / "fresh").exists()
 
 
 def test_report_bins_a_random_gust_axis(tmp_path):
