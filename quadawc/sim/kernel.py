@@ -13,13 +13,15 @@ over the period (zero-order hold); the vehicle is integrated over the period wit
 ``sensor_every`` control steps and the guidance recomputes X_c every ``guidance_every``
 steps; the filter (58) is advanced exactly over each control step.
 
-Layout. The stages are inlined into the kernel at Numba's level and take the kernel's
-arrays (rows of the 2-D ones made once, before the loop) and 4-tuples; the strategies'
-hooks take only tuples. An array bound anew inside the loop (a view, a tuple of arrays, an
-array argument live across a compiled call) would be reference counted at every step,
-which costs as much as the physics (``benchmarks/tools/count_refcounts.py`` counts them).
-The functions with loops over the sensed points or the rays (the scan, the repulsive
-velocity) are called by the kernel itself, compiled on their own.
+Layout. The stages of every step are inlined into the kernel at Numba's level and take
+the kernel's arrays (rows of the 2-D ones made once, before the loop) and 4-tuples; the
+strategies' hooks take only tuples. An array bound anew inside the loop (a view, a tuple
+of arrays, an array argument live across a compiled call) would be reference counted at
+every step, which costs as much as the physics (``benchmarks/tools/count_refcounts.py``
+counts them). What runs at the sensor's and the guidance's rates (the scan, the points'
+registration, the repulsive velocity, the velocity command) and the log row are compiled
+on their own, so that a cold start compiles them in the helper process
+(:mod:`quadawc.sim.warmup`) beside the kernel.
 """
 
 from __future__ import annotations

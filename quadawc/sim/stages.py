@@ -79,13 +79,12 @@ def pose(state, rotation, q_matrix):
     return sf, cf, st, ct, sp, cp
 
 
-@inline_jit
+@jit
 def sense(n_points, scan_body, position, rotation, points):
     """The scan's ``n_points`` points (``scan_body``, in B) registered in I with the pose at the scan, into ``points``.
 
-    The kernel scans first with :func:`quadawc.model.sensor.scan` (compiled on its own, as
-    :func:`quadawc.control.guidance.repulsive_velocity`). Kept in I, the points can be
-    expressed relative to the vehicle's pose at any later step (the controller knows its
+    The kernel scans first with :func:`quadawc.model.sensor.scan`. Kept in I, the points can
+    be expressed relative to the vehicle's pose at any later step (the controller knows its
     state).
     """
     for j in range(n_points):
@@ -94,14 +93,14 @@ def sense(n_points, scan_body, position, rotation, points):
                             + rotation[2, i] * scan_body[j, 2])
 
 
-@inline_jit
+@jit
 def guide(repulsive, position, destination, guidance, attractive, commanded):
     """The velocity command X_c = repulsive + attractive, eq. (52), into ``commanded`` (m/s, in I).
 
     ``repulsive`` is this step's repulsive velocity (55), which the kernel computes first
-    with :func:`quadawc.control.guidance.repulsive_velocity` (compiled on its own: its
-    loop over the sensed points would make the arrays of a stage around it reference
-    counted at every call); ``attractive`` receives the attractive velocity (56).
+    with :func:`quadawc.control.guidance.repulsive_velocity` (a stage around that loop over
+    the sensed points would have its arrays reference counted at every call);
+    ``attractive`` receives the attractive velocity (56).
     """
     attractive_velocity(position, destination, guidance, attractive)
     for i in range(3):

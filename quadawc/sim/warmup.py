@@ -148,12 +148,14 @@ def leaf_calls() -> list:
     workspace_args = (initial, directions.shape[1], settings.substeps, settings.seed, vehicle)
     w = new_workspace(*workspace_args)
     h, zero, four = settings.control_step, np.int64(0), (0.0, 0.0, 0.0, 0.0)
-    repulsive = w.velocities[0]
+    repulsive, attractive, commanded_velocity = w.velocities
     return [  # in the order the kernel reaches them
         (new_workspace, workspace_args),
         (scan, (w.position, w.rotation, directions, settings.rays_per_azimuth, settings.sensor_range,
                 settings.noise_std, world, w.rng, w.scan_work, w.scan_body)),
+        (stages.sense, (zero, w.scan_body, w.position, w.rotation, w.points)),
         (repulsive_velocity, (w.points, zero, w.position, w.rotation, guidance, repulsive)),
+        (stages.guide, (repulsive, w.position, destination, guidance, attractive, commanded_velocity)),
         # The static AWC's other readings (box, delayed, open loops).
         (static_awc, (four, four, (four, four, four, four), vehicle, four, four, four, four, True, zero, zero, four,
                       (zero,) * 4)),

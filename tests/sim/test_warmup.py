@@ -36,7 +36,7 @@ def test_the_kernel_loads_the_helpers_functions_from_the_cache(tmp_path):
     # Every function the helper compiled was loaded (one hit), none compiled anew (a miss,
     # which argument types other than the kernel's would have caused).
     assert counts == {name: [1, 0] for name in counts}, counts
-    assert set(counts) >= {"new_workspace", "scan", "repulsive_velocity", "log_row", "tabulate_wind", "static_awc"}
+    assert set(counts) >= {"new_workspace", "scan", "sense", "repulsive_velocity", "guide", "log_row", "tabulate_wind", "static_awc"}
 
 
 def test_argument_types_cover_both_families():
