@@ -1,4 +1,4 @@
-"""The command line: ``quadawc paper``, ``run``, ``design``, ``compare``, ``sweep``, ``report``.
+"""The command line: ``quadawc paper``, ``run``, ``design``, ``compare``, ``sweep``, ``report``, ``animate``, ``view``.
 
 Every error a user can cause (a missing or invalid file, a bad value, an infeasible
 design) ends the program with one line on standard error and exit status 2.
@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from quadawc import __version__
+from quadawc.validate import path as file_name
 
 __all__ = ["main"]
 
@@ -50,6 +51,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
               f"(up to {args.max_duration:g} s each)...")
     results = run_cases(max_duration_s=args.max_duration, progress=_progress)
     table = write_paper_outputs(results, out, time_series_format=args.format)
+    from quadawc.analysis.reproduce import LABELS
+    from quadawc.plots.commands import write_paper_views
+
+    write_paper_views({LABELS[c]: r for c, r in results.items()}, out, animate=args.animate)  # view.html, replay.mp4
     print("Table 1 (paper gains):")
     print(format_table1(table))
     designed_gains = None
@@ -105,6 +110,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                else None, "awc_deadzone": scenario.awc_deadzone, "awc_loop": scenario.awc_loop, **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     result.save(out / f"timeseries.{args.format}")
+    from quadawc.plots.commands import write_run_views
+
+    write_run_views(result, out, animate=args.animate)  # timeseries.scene.json, replay.mp4
     label = [scenario.name]
     plot_trajectories([result], label, out / "trajectory.png", f"Trajectory: {scenario.name}")
     plot_propeller_speeds(result, out / "propeller_speeds.png")
@@ -203,6 +211,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from quadawc.campaign.execute import SweepInterrupted, run_sweep
     from quadawc.campaign.store import arrival_table
 
+    file_name("--out", args.out)  # "" would be the current folder
     executor = "dask" if args.dask is not None else "local"
     try:
         summary = run_sweep(args.spec, args.out, executor=executor, dask_address=args.dask,
@@ -220,9 +229,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from quadawc.analysis.report import report
 
+    file_name("results", args.results)  # "" would be the current folder
+    if args.out is not None:
+        file_name("--out", args.out)
     written = report(args.results, args.out, heatmap=tuple(args.heatmap) if args.heatmap else None)
     print(written["summary_markdown"])
     print(f"wrote {written['out']}/ ({', '.join(Path(p).name for p in written['files'])})")
+    if args.html:
+        from quadawc.analysis.report_html import write_report_html
+
+        print(f"wrote {write_report_html(written['out'])}")
     return 0
 
 
@@ -253,11 +269,19 @@ def _add_campaign_commands(subparsers) -> None:
     p.add_argument("--out", default=None, help="output folder (default: RESULTS/report)")
     p.add_argument("--heatmap", nargs=2, metavar=("AXIS_X", "AXIS_Y"), default=None,
                    help="columns for the heat map (default: the spec's first two axes)")
+    p.add_argument("--html", action="store_true", help="also write report.html: the tables (sortable) and figures")
     p.set_defaults(func=_cmd_report)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit status 2, like every other error here."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="quadawc",
         description="Guidance and control of quadrotors with saturating propellers and static anti-windup.",
     )
@@ -276,12 +300,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="design for --design: saturation (default: AWC gains from the coupled saturation, one set "
                         "per reading; see quadawc design --awc-gains), or an LMI objective of quadawc design")
     p.add_argument("--solver", default=None, help="conic solver for --design (default CLARABEL)")
+    p.add_argument("--animate", action="store_true", help="also write replay.mp4 of the cases side by side")
     p.set_defaults(func=_cmd_paper)
 
     p = sub.add_parser("run", help="fly one scenario from a TOML file")
     p.add_argument("scenario", help="scenario TOML file (see examples/paper.toml)")
     p.add_argument("--out", default="out", help="output folder (default: out)")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="time-series file format")
+    p.add_argument("--animate", action="store_true", help="also write replay.mp4")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("compare", help="every saturation-handling strategy on a scenario, and a gust sweep")
@@ -296,6 +322,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_compare)
 
     _add_campaign_commands(sub)  # quadawc sweep, quadawc report
+    from quadawc.plots.commands import add_view_commands
+
+    add_view_commands(sub)  # quadawc animate, quadawc view
 
     p = sub.add_parser("design", help="design controller and AWC gains by the LMIs of Theorems 3.1 and 3.2")
     p.add_argument("--vehicle", help="TOML file with a [vehicle] table (default: the paper's vehicle)")
@@ -309,6 +338,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(message) -> str:
+    """``message`` on one line: a message of several lines (a parser's, a library's) joined by "; "."""
+    return "; ".join(line.strip() for line in str(message).splitlines() if line.strip())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     import warnings
@@ -318,14 +352,14 @@ def main(argv: list[str] | None = None) -> int:
     # A warning is one line on standard error, like an error, never a source line of quadawc's.
     show = warnings.showwarning
     warnings.showwarning = lambda message, category, *rest, **kw: print(
-        f"quadawc {args.command}: warning: {message}", file=sys.stderr, flush=True)
+        f"quadawc {args.command}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
     try:
         return args.func(args)
     except ValueError as error:  # ConfigError, DesignError and validation errors are ValueErrors
-        print(f"quadawc {args.command}: error: {error}", file=sys.stderr)
+        print(f"quadawc {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return 2
     except OSError as error:
-        print(f"quadawc {args.command}: error: {error}", file=sys.stderr)
+        print(f"quadawc {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"quadawc {args.command}: interrupted", file=sys.stderr)

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from quadawc.plots.flight import SCENE_SUFFIX, write_scene
 from quadawc.plots.figures import (plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories,
                                    plot_velocities)
 from quadawc.scenario.scenario import PAPER_CASES, Gains
@@ -165,7 +166,7 @@ def format_table1(table: dict) -> str:
 
 def write_paper_outputs(results: dict[str, Result], out: Path, *, time_series_format: str = "parquet",
                         suffix: str = "", workers: int | None = None) -> dict:
-    """Write table1.json/.md, Figures 6-14 and each flight's time series into ``out``.
+    """Write table1.json/.md, Figures 6-14 and each flight's time series and scene into ``out``.
 
     Figures 6 and 10 draw all four flights; Figures 9, 13 and 14 draw Case 3 under both
     readings (one panel each). The figures and files are independent: with ``workers`` > 1
@@ -190,6 +191,8 @@ def write_paper_outputs(results: dict[str, Result], out: Path, *, time_series_fo
                                          "(dashed: commanded)", three_labels)))
     for case, result in results.items():
         here.append((result.save, (out / f"case{case}{suffix}.{time_series_format}",)))
+        # Its scene beside it (obstacles, w_max, summary): what quadawc animate and view read back.
+        here.append((write_scene, (result, out / f"case{case}{suffix}{SCENE_SUFFIX}", LABELS[case])))
     there = [(plot_distance, (ordered, labels, out / f"fig10_distance{suffix}.png", "Figure 10: distance to the destination"))]
     there.append((plot_velocities, (results["1"], out / f"fig11_velocities_case1{suffix}.png",
                                     "Figure 11: translational velocities, Case 1")))

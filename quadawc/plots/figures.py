@@ -34,6 +34,7 @@ __all__ = [
     "plot_strategy_trajectories",
     "plot_gust_sweep",
     "plot_largest_gust",
+    "draw_obstacle",
 ]
 
 #: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red (box
@@ -99,7 +100,8 @@ def _shade_wind(ax, result) -> None:
             ax.axvspan(start, min(end, result.duration_s), color="0.85", alpha=0.5, lw=0, zorder=0)
 
 
-def _draw_obstacle(ax, obstacle) -> None:
+def draw_obstacle(ax, obstacle) -> None:
+    """Draw one solid of :mod:`quadawc.model.world` into 3-D axes, heights upwards (-z)."""
     style = dict(color="0.55", alpha=0.35, linewidth=0)
     if isinstance(obstacle, Cylinder):
         theta = np.linspace(0, 2 * np.pi, 40)
@@ -132,7 +134,7 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     results = [_plottable(r) for r in results]
     scenario = results[0].scenario
     for obstacle in scenario.obstacles:
-        _draw_obstacle(ax, obstacle)
+        draw_obstacle(ax, obstacle)
     for i, (result, label) in enumerate(zip(results, labels)):
         p = result.positions
         ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=_color(result, i), lw=2,
