@@ -36,6 +36,20 @@ def _output_folder(path: str) -> Path:
     return out
 
 
+def _check_time_series(scenarios, where: str) -> None:
+    """Refuse flights whose full time series would exceed the budget, before anything flies or is printed.
+
+    The same bound as :func:`quadawc.simulate` applies when it starts a flight; here it names
+    the file or option that sets the size.
+    """
+    from quadawc.sim.pack import log_bytes
+    from quadawc.validate import LIMITS, within
+
+    for scenario in scenarios:
+        within(f"{where}: log", log_bytes(scenario), LIMITS.log_bytes_per_flight, "bytes of time series",
+               "raise simulation.log_every or shorten the flight")
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from quadawc.analysis.reproduce import format_layouts, format_table1, layout_sensitivity, run_cases, write_paper_outputs
 
@@ -46,6 +60,12 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         check_solver(args.solver or "CLARABEL")  # before any flight
     if not (args.max_duration > 0 and args.max_duration < float("inf")):
         raise ValueError(f"--max-duration: must be a positive number of seconds, got {args.max_duration!r}")
+    from quadawc.analysis.reproduce import CASES, case_scenario
+
+    try:  # each case's flight (its steps, its time series) is checked before the first one flies
+        _check_time_series([case_scenario(case, max_duration_s=args.max_duration) for case in CASES], "paper")
+    except ValueError as error:
+        raise ValueError(f"--max-duration {args.max_duration:g}: {error}") from None
     start = time.perf_counter()
     _progress(f"flying the paper's three cases, Case 3 under both readings of the AWC's deadzone "
               f"(up to {args.max_duration:g} s each)...")
@@ -103,6 +123,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from quadawc.sim.runner import simulate
 
     scenario = load_scenario(args.scenario)
+    _check_time_series([scenario], f"{args.scenario}: simulation")
     out = _output_folder(args.out)
     _progress(f"flying {scenario.name} (up to {scenario.simulation.duration_s:g} s)...")
     result = simulate(scenario)
@@ -150,8 +171,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         else:
             scenario = paper(3, layout=layout or "default", duration_s=60.0)
         if args.duration is not None:
-            scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation,
-                                                                                  duration_s=args.duration))
+            try:
+                simulation = dataclasses.replace(scenario.simulation, duration_s=args.duration)
+            except ValueError as error:
+                raise ValueError(f"--duration {args.duration:g}: {error}") from None
+            scenario = dataclasses.replace(scenario, simulation=simulation)
         where = out if len(layouts) == 1 else out / layout
         tables[layout or "default"] = table = write_comparison(
             scenario, where, strategies=strategies, gust_max_n=args.gust_max, gust_step_n=args.gust_step,
@@ -180,8 +204,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
         vehicle = load_vehicle(args.vehicle)
     if args.awc_gains:
-        from quadawc.design import format_awc_design, saturation_designed_gains
+        from quadawc.design import check_solver, format_awc_design, saturation_designed_gains
 
+        check_solver(args.solver or "CLARABEL")  # before any progress line
         readings = ("box", "propeller") if args.deadzone == "both" else (args.deadzone,)
         report = {}
         for reading in readings:

@@ -9,13 +9,16 @@ given: ``"mass_kg: must be a positive number, got -1.0"``. Booleans are never nu
 
 from __future__ import annotations
 
+import datetime
 import math
-from typing import Iterable
+import types
+import typing
+from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
-           "choice", "LIMITS", "Limits", "within", "matrix3"]
+__all__ = ["INT64_MAX", "is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
+           "choice", "path", "annotated", "kind", "shown", "LIMITS", "Limits", "within", "matrix3"]
 
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
 
@@ -28,7 +31,8 @@ class Limits:
     control step (the wind table holds 256 control steps of them), the sensor's rays (the
     scan's scratch holds 11 rows of them), a sampled wind model's samples, the bytes of
     the time series a flight or a batch keeps, the gust magnitudes of a compare sweep, the runs
-    of a campaign and the values of one of its grid axes, and
+    of a campaign and the values of one of its grid axes, the obstacles a random world builds
+    and the draws it may make for one, how long a sweep waits for a Dask scheduler, and
     the AWC's gains (the exact loop's rounding grows with them: its residual on the paper's
     mission is 8e-10 N at K_a = 100, 1e-7 N at 1000, 3e-5 N at 1e4 and 0.5 N at 1e6).
     """
@@ -41,6 +45,9 @@ class Limits:
     log_bytes_per_batch = 4 * 1024**3
     gust_points = 10_000
     campaign_runs = 10**6  # a sweep's runs (each expanded run holds its scenario in memory)
+    world_obstacles = 100_000  # a generated world's pillars, clutter boxes or rooms (1e5 pillars: ~2 s to place)
+    world_tries = 100_000  # draws a generator may make to place one obstacle
+    dask_timeout_s = 3600.0  # the longest a sweep waits for a Dask scheduler to answer (s)
     awc_gain = 1000.0  # K_A, K_a above it: the exact loop's rounding residual exceeds 1e-7 N (paper's mission)
     awc_residual_n = 1e-6  # the exact loop's residual (N, N m) above which a flight warns that it was not solved
 
@@ -54,6 +61,62 @@ def within(name: str, size: float, limit: float, what: str, fix: str, *, error: 
         raise error(f"{name}: {size:.3g} {what}, more than the {limit:.3g} allowed; {fix}")
 
 
+_KINDS = {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
+          dict: "a table", tuple: "a tuple", datetime.datetime: "a date-time", datetime.date: "a date",
+          datetime.time: "a time"}
+
+
+def kind(value: Any) -> str:
+    """What ``value`` is, in the words of a TOML file: "a number", "a string", "an array", "a table"..."""
+    return _KINDS.get(type(value), type(value).__name__)
+
+
+def shown(value: Any, limit: int = 100) -> str:
+    """``repr(value)``, cut to ``limit`` characters: a message stays one short line whatever it quotes."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def annotated(name: str, value: Any, annotation: Any, *, error: type[Exception] = ValueError) -> Any:
+    """``value`` checked against a dataclass field's type ``annotation``, arrays (lists) made tuples.
+
+    ``float``: a number, not a bool (finite or not: the dataclass says which values it takes,
+    and why); ``int``, ``bool``, ``str``; ``X | None``: as ``X`` (a file has no null);
+    ``tuple[float, ...]`` of n items: an array of n; ``tuple``: a 3x3 gain, as a number, 3
+    numbers or 3 arrays of numbers. The message names the field, the type expected, and what
+    was given: "vehicle.mass_kg: expected a number, got a string 'heavy'".
+    """
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        inner = [a for a in typing.get_args(annotation) if a is not type(None)]
+        if len(inner) == 1:
+            return annotated(name, value, inner[0], error=error)
+    expected = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(annotation)
+    if expected is not None:
+        valid = {float: is_number(value), int: isinstance(value, int) and not isinstance(value, bool),
+                 bool: isinstance(value, bool), str: isinstance(value, str)}[annotation]
+        if not valid:
+            raise error(f"{name}: expected {expected}, got {kind(value)} {shown(value)}")
+        return float(value) if annotation is float else value
+    if origin is tuple:
+        items = typing.get_args(annotation)
+        if not isinstance(value, (list, tuple)):
+            raise error(f"{name}: expected an array of {len(items)} numbers, got {kind(value)} {shown(value)}")
+        if len(value) != len(items):
+            raise error(f"{name}: expected {len(items)} numbers, got {len(value)}")
+        return tuple(annotated(f"{name}[{i}]", v, t, error=error) for i, (v, t) in enumerate(zip(value, items)))
+    if annotation is tuple:  # a 3x3 gain
+        if is_number(value):
+            return float(value)
+        if isinstance(value, (list, tuple)) and all(is_number(v) for v in value):
+            return tuple(float(v) for v in value)
+        if isinstance(value, (list, tuple)) and all(
+                isinstance(r, (list, tuple)) and all(is_number(v) for v in r) for r in value):
+            return tuple(tuple(float(v) for v in r) for r in value)
+        raise error(f"{name}: expected a number, 3 numbers or a 3x3 array, got {shown(value)}")
+    raise error(f"{name}: unsupported field type {annotation!r}")  # pragma: no cover
+
+
 def is_number(value) -> bool:
     """Whether ``value`` is a number: a Python or NumPy int or float, not a bool (finite or not)."""
     return isinstance(value, _NUMBER_TYPES) and not isinstance(value, (bool, np.bool_))
@@ -64,7 +127,7 @@ def number(name: str, value, *, minimum: float | None = None, strict: bool = Fal
     """``value`` as a float: a number (not a bool), finite unless ``finite`` is False, and at least
     ``minimum`` (greater than it with ``strict``)."""
     if not is_number(value):
-        raise error(f"{name}: expected a number, got {value!r}")
+        raise error(f"{name}: expected a number, got {shown(value)}")
     value = float(value)
     if math.isnan(value):
         raise error(f"{name}: expected a number, got nan")
@@ -80,59 +143,73 @@ def numbers(name: str, value, *, error: type[Exception] = ValueError) -> np.ndar
     array = np.asarray(value, dtype=object)
     flat = array.ravel().tolist() if array.ndim else [value]
     if not flat or not all(is_number(v) and math.isfinite(v) for v in flat):
-        raise error(f"{name}: expected a number or an array of numbers, got {value!r}")
+        raise error(f"{name}: expected a number or an array of numbers, got {shown(value)}")
     return np.asarray(value, dtype=float)
 
 
 def positive(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number > 0, as a float."""
     if not is_number(value) or not math.isfinite(value) or not value > 0:
-        raise error(f"{name}: must be a positive number, got {value!r}")
+        raise error(f"{name}: must be a positive number, got {shown(value)}")
     return float(value)
 
 
 def non_negative(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number >= 0, as a float."""
     if not is_number(value) or not math.isfinite(value) or not value >= 0:
-        raise error(f"{name}: must be a number >= 0, got {value!r}")
+        raise error(f"{name}: must be a number >= 0, got {shown(value)}")
     return float(value)
 
 
-def integer(name: str, value, *, minimum: int | None = None, error: type[Exception] = ValueError) -> int:
-    """An integer (not a bool, not a float), at least ``minimum``."""
+#: The largest integer a file may give: TOML's, and the compiled kernel's (64-bit signed).
+INT64_MAX = 2**63 - 1
+
+
+def integer(name: str, value, *, minimum: int | None = None, maximum: int = INT64_MAX,
+            error: type[Exception] = ValueError) -> int:
+    """An integer (not a bool, not a float), at least ``minimum`` and at most ``maximum`` (64 bits by default)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise error(f"{name}: expected an integer, got {value!r}")
+        raise error(f"{name}: expected an integer, got {shown(value)}")
     if minimum is not None and value < minimum:
-        raise error(f"{name}: must be an integer >= {minimum}, got {value!r}")
+        raise error(f"{name}: must be an integer >= {minimum}, got {shown(value)}")
+    if value > maximum:
+        raise error(f"{name}: must be an integer <= {maximum}, got {shown(value)}")
     return int(value)
 
 
 def boolean(name: str, value, *, error: type[Exception] = ValueError) -> bool:
     """True or False (not 0 or 1)."""
     if not isinstance(value, bool):
-        raise error(f"{name}: expected true or false, got {value!r}")
+        raise error(f"{name}: expected true or false, got {shown(value)}")
     return value
 
 
 def string(name: str, value, *, error: type[Exception] = ValueError) -> str:
     """A string."""
     if not isinstance(value, str):
-        raise error(f"{name}: expected a string, got {value!r}")
+        raise error(f"{name}: expected a string, got {shown(value)}")
+    return value
+
+
+def path(name: str, value, *, error: type[Exception] = ValueError) -> str:
+    """A file or folder name: a non-empty string without NUL ("" would mean the current folder)."""
+    if not isinstance(value, str) or not value.strip() or "\0" in value:
+        raise error(f"{name}: expected a file or folder name, got {shown(value)}")
     return value
 
 
 def vector(name: str, value, size: int, *, error: type[Exception] = ValueError) -> tuple[float, ...]:
     """``size`` finite numbers, as a tuple of floats."""
     if isinstance(value, (str, bytes, dict)):
-        raise error(f"{name}: expected {size} numbers, got {value!r}")
+        raise error(f"{name}: expected {size} numbers, got {shown(value)}")
     try:
         values = tuple(value)
     except TypeError:
-        raise error(f"{name}: expected {size} numbers, got {value!r}") from None
+        raise error(f"{name}: expected {size} numbers, got {shown(value)}") from None
     if len(values) != size:
-        raise error(f"{name}: expected {size} numbers, got {len(values)}: {list(values)!r}")
+        raise error(f"{name}: expected {size} numbers, got {len(values)}: {shown(list(values))}")
     if not all(is_number(v) and math.isfinite(v) for v in values):
-        raise error(f"{name}: expected {size} finite numbers, got {list(values)!r}")
+        raise error(f"{name}: expected {size} finite numbers, got {shown(list(values))}")
     return tuple(float(v) for v in values)
 
 
@@ -140,22 +217,22 @@ def choice(name: str, value, options: Iterable[str], *, error: type[Exception] =
     """One of ``options`` (strings)."""
     options = tuple(options)
     if not isinstance(value, str) or value not in options:
-        raise error(f"{name}: expected one of {', '.join(options)}, got {value!r}")
+        raise error(f"{name}: expected one of {', '.join(options)}, got {shown(value)}")
     return value
 
 
 def matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
     """A 3x3 gain from a scalar (times I), 3 diagonal entries, or a 3x3 nested sequence."""
     if isinstance(value, bool):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {shown(value)}")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {shown(value)}") from None
     if array.ndim == 0:
         array = float(array) * np.eye(3)
     elif array.shape == (3,):
         array = np.diag(array)
     if array.shape != (3, 3) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {value!r}")
+        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {shown(value)}")
     return tuple(tuple(float(v) for v in row) for row in array)

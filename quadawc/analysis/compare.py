@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from quadawc.sim.pack import log_bytes
 from quadawc.sim.runner import simulate_batch
 from quadawc.scenario.scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
 from quadawc.sim.result import Result
@@ -161,12 +162,16 @@ def write_comparison(scenario: Scenario, out: Path, *, strategies: Sequence[str]
     """Run the comparison and the gust sweep; write compare.json/.md, gust_sweep.json and the figures."""
     from quadawc.plots.figures import plot_largest_gust, plot_strategy_trajectories, plot_gust_sweep
 
-    number("gust_max_n", gust_max_n, minimum=0.0)  # the sweep's size, checked before any flight
+    # Everything is checked before the first flight: the sweep's size, the entries, the time series.
+    number("gust_max_n", gust_max_n, minimum=0.0)
     number("gust_step_n", gust_step_n, minimum=0.0, strict=True)
     within("gust_max_n / gust_step_n", gust_max_n / gust_step_n + 1, LIMITS.gust_points, "gust magnitudes",
            "take a larger step or a smaller maximum")
-    out.mkdir(parents=True, exist_ok=True)
     names = list(strategies or DEFAULT_ENTRIES)
+    flown = [_with_strategy(scenario, n) for n in names]
+    within(f"{scenario.name}: log", sum(log_bytes(s, "full") for s in flown), LIMITS.log_bytes_per_batch,
+           f"bytes of time series for {len(flown)} flights", "shorten the flights")
+    out.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda message: None)
     say(f"flying {len(names)} strategies on {scenario.name}...")
     results = compare_strategies(scenario, names)

@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 
 from quadawc.campaign.distributions import DISTRIBUTIONS, check_distribution, draw, stream
-from quadawc.campaign.paths import get_field, kind_of, parse_path, plain
+from quadawc.campaign.paths import check_value, get_field, kind_of, parse_path, plain, relative_value
 from quadawc.campaign.spec import Axis, SweepError, WorldSpec, world_keywords
 from quadawc.scenario.scenario import Scenario
-from quadawc.validate import LIMITS, boolean, integer, is_number, number, string
+from quadawc.validate import LIMITS, boolean, integer, is_number, number, shown, string
 
 __all__ = ["AXIS_KEYS", "parse_axis"]
 
@@ -119,8 +119,31 @@ def _grid_axis(index: int, fields: list[str], label: str, table: dict, where: st
     return Axis(index, tuple(fields), label, "grid", values, relative=relative, names=tuple(names))
 
 
+def _check_choices(fields: list[str], values: list, where: str, source: str, base: Scenario, relative: bool) -> None:
+    """Every value of a ``choice`` axis, checked now as its field takes it (not only the values drawn).
+
+    A value of several fields lists one per field. World parameters are checked when a world
+    is generated, which every run does before any flies.
+    """
+    for k, value in enumerate(values):
+        if len(fields) > 1 and (not isinstance(value, list) or len(value) != len(fields)):
+            raise SweepError.at(source, f"{where}.values[{k}]",
+                                f"expected {len(fields)} values, one per field, got {shown(value)}")
+        for name, v in zip(fields, value if len(fields) > 1 else [value]):
+            segments = parse_path(name)
+            if segments[0] == "world":
+                continue
+            try:
+                if relative:
+                    v = relative_value(v, get_field(base, segments, name), f"{where}.values[{k}]")
+                check_value(base, segments, v)
+            except ValueError as error:
+                raise SweepError.at(source, f"{where}.values[{k}]", str(error).removeprefix(f"{where}.values[{k}]: "))\
+                    from None
+
+
 def _random_axis(index: int, fields: list[str], label: str, table: dict, where: str, source: str,
-                 relative: bool, params: dict, seed: int) -> Axis:
+                 relative: bool, params: dict, seed: int, base: Scenario) -> Axis:
     """An axis with a distribution: drawn per run, or its ``samples`` draws used as a grid."""
     for key in ("start", "stop", "num", "step", "names"):
         if key in table:
@@ -131,6 +154,8 @@ def _random_axis(index: int, fields: list[str], label: str, table: dict, where: 
         if key not in DISTRIBUTIONS[distribution]:
             raise SweepError.at(source, f"{where}.{key}", f"not a parameter of distribution {distribution!r} (which "
                                                           f"takes {', '.join(DISTRIBUTIONS[distribution]) or 'none'})")
+    if distribution == "choice":
+        _check_choices(fields, params["values"], where, source, base, relative)
     axis = Axis(index, tuple(fields), label, "random", distribution=distribution, parameters=params,
                 relative=relative)
     if "samples" not in table:
@@ -171,4 +196,4 @@ def parse_axis(index: int, table: Any, source: str, base: Scenario, world: World
     params = {k: table[k] for k in _DISTRIBUTION_KEYS if k in table}
     if table.get("distribution") is None:
         return _grid_axis(index, fields, label, table, where, source, relative, params)
-    return _random_axis(index, fields, label, table, where, source, relative, params, seed)
+    return _random_axis(index, fields, label, table, where, source, relative, params, seed, base)

@@ -25,10 +25,10 @@ def probe_scheduler(address: str, timeout_s: float) -> None:
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
         return  # TLS and other transports do not speak first: left to Dask's own timeout
-    parts = urlsplit("//" + rest)
     try:
+        parts = urlsplit("//" + rest)
         host, port = parts.hostname, parts.port
-    except ValueError:
+    except ValueError:  # a malformed IPv6 address, a port out of range
         host = port = None
     if not host or port is None:
         raise SweepError(f"--dask {address}: expected HOST:PORT, tcp://HOST:PORT or 'local'")

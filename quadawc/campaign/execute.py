@@ -25,7 +25,7 @@ from quadawc.campaign.parse import load_spec
 from quadawc.campaign.rows import PartWriter, reached_count
 from quadawc.campaign.spec import RunSpec, SweepError, SweepSpec
 from quadawc.campaign.store import check_out, fingerprint, lock_results, resume
-from quadawc.validate import choice, integer, number
+from quadawc.validate import LIMITS, choice, integer, number, within
 
 __all__ = ["DEFAULT_BATCH_SIZE", "SweepSummary", "SweepInterrupted", "run_sweep"]
 
@@ -188,6 +188,7 @@ def _check_options(executor, dask_address, batch_size, workers, dask_timeout_s) 
     if workers is not None:
         integer("workers", workers, minimum=1, error=SweepError)
     number("dask_timeout_s", dask_timeout_s, minimum=0.0, strict=True, error=SweepError)
+    within("dask_timeout_s", dask_timeout_s, LIMITS.dask_timeout_s, "s", "give a few seconds", error=SweepError)
     if executor == "dask" and dask_address is not None and not str(dask_address).strip():
         raise SweepError("--dask: expected a scheduler address or 'local', got an empty string")
     integer("batch_size", batch_size, minimum=1, error=SweepError)

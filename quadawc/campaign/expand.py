@@ -23,8 +23,8 @@ import numpy as np
 
 from quadawc.campaign.distributions import draw, stream
 from quadawc.campaign.parse import load_spec
-from quadawc.campaign.paths import FieldError, get_field, parse_path, plain, replace_fields
-from quadawc.campaign.spec import Axis, RunSpec, SweepError, SweepSpec
+from quadawc.campaign.paths import FieldError, get_field, parse_path, plain, relative_value, replace_fields
+from quadawc.campaign.spec import Axis, RunSpec, SweepError, SweepSpec, check_world_size
 from quadawc.scenario.scenario import Scenario
 from quadawc.scenario.random_worlds import GENERATORS, WorldError
 
@@ -46,16 +46,6 @@ def _columns_of(column: str, value: Any) -> list[tuple[str, Any]]:
             out.extend(_columns_of(f"{column}[{i}]", item))
         return out
     return [(column, value)]
-
-
-def _relative(value: Any, base_value: Any, where: str) -> Any:
-    """``factor * base_value`` (a scalar factor scales every component of a vector)."""
-    factor = np.asarray(value, dtype=float)
-    base = np.asarray(base_value, dtype=float)
-    try:
-        return plain(factor * base) if base.ndim else float(factor * base)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where}: relative = true needs numbers, got {value!r} for base {base_value!r}") from None
 
 
 def _run_key(scenario: Scenario) -> str:
@@ -124,7 +114,7 @@ def _record(context: _Context, run_id: int, assigned: list) -> tuple[list, dict,
             if axis.relative:
                 recorded.append((f"{name}:factor", None, v))
                 try:
-                    v = _relative(v, context.base_values[name], axis.where)
+                    v = relative_value(v, context.base_values[name], axis.where)
                 except ValueError as error:
                     raise SweepError(f"{context.spec.source}: {error} (run {run_id})") from None
             segments = context.paths[name]
@@ -156,6 +146,7 @@ def _with_world(context: _Context, scenario: Scenario, draw_index: int, world_pa
     obstacles = context.worlds.get(memo)
     where = f"{context.spec.source}: world ({world.generator})"
     if obstacles is None:
+        check_world_size(params, f"{where}: {describe()}: world")
         rng = np.random.default_rng([context.spec.seed, 3, draw_index])
         try:
             obstacles = GENERATORS[world.generator](

@@ -17,7 +17,8 @@ from typing import Any
 from quadawc.sim.layout import COLUMNS
 from quadawc.campaign.axes import parse_axis
 from quadawc.campaign.paths import FieldError, flatten_table, format_path, get_field, parse_path, replace_fields
-from quadawc.campaign.spec import SweepError, SweepSpec, TimeSeriesSpec, WorldSpec, campaign_size, world_keywords
+from quadawc.campaign.spec import (SweepError, SweepSpec, TimeSeriesSpec, WorldSpec, campaign_size,
+                                   check_world_size, world_keywords)
 from quadawc.scenario.config import ConfigError, load_scenario, read_toml, scenario_from_dict
 from quadawc.scenario.paper import paper
 from quadawc.scenario.scenario import Scenario, paper_case
@@ -32,7 +33,7 @@ _TOP_LEVEL = {"name", "description", "base", "case", "layout", "seed", "repeats"
 
 def _paper_base(data: dict, source: str) -> Scenario:
     """The paper's scenario of ``case`` (default 3) on ``layout`` (default "default")."""
-    case = data.get("case", 3)
+    case = integer(f"{source}: case", data.get("case", 3), error=SweepError)
     layout = data.get("layout", "default")
     try:
         paper_case(case)
@@ -112,6 +113,7 @@ def _parse_world(table: Any, source: str) -> WorldSpec:
             raise SweepError.at(source, f"world.{key}", f"unknown key; generator {generator!r} takes generator, mode, "
                                                         f"{', '.join(sorted(allowed))}")
         params[key] = value
+    check_world_size(params, f"{source}: world")
     return WorldSpec(generator, params, mode)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from quadawc.scenario.config import OBSTACLE_KINDS, WIND_KINDS, ConfigError, build_list
 
 __all__ = ["FieldError", "parse_path", "format_path", "flatten_table", "kind_of", "get_field", "plain",
-           "replace_fields"]
+           "replace_fields", "relative_value", "check_value"]
 
 _PATH = re.compile(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*")
 _SEGMENT = re.compile(r"([A-Za-z_]\w*)|\[(\d+)\]")
@@ -171,3 +171,42 @@ def replace_fields(obj: Any, changes: list[tuple[tuple, Any]], prefix: tuple = (
         if head in names:
             raise FieldError(format_path(prefix + (head,)), message.split(":", 1)[1].strip()) from None
         raise FieldError(format_path(prefix), message) from None
+
+
+def relative_value(factor: Any, base_value: Any, where: str) -> Any:
+    """``factor * base_value`` (a scalar factor scales every component of a vector)."""
+    try:
+        scale = np.asarray(factor, dtype=float)
+        base = np.asarray(base_value, dtype=float)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is inf, which the field refuses
+            return plain(scale * base) if base.ndim else float(scale * base)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: relative = true needs numbers, got {factor!r} for base {base_value!r}") from None
+
+
+def check_value(scenario: Any, segments: tuple, value: Any) -> None:
+    """Refuse a ``value`` that the field at ``segments`` of ``scenario`` cannot hold, whatever the other fields hold.
+
+    The dataclass that holds the field checks it (an obstacle or wind table is built into its
+    model); the scenario's checks that relate fields to each other (a start clear of the
+    obstacles, a sampled wind's length against the duration) are left to each run, where
+    those fields have their values.
+
+    Raises
+    ------
+    FieldError
+        Naming the field's path.
+    """
+    holder, depth, node = scenario, 0, scenario
+    for i, step in enumerate(segments[:-1]):
+        node = node[step] if isinstance(step, int) else getattr(node, step)
+        if dataclasses.is_dataclass(node):
+            holder, depth = node, i + 1
+    if holder is scenario:
+        given = plain(value)
+        if segments[0] in _MODEL_KINDS and len(segments) <= 2 and \
+                _built_obstacles_and_winds(tuple(segments), given) is not given:  # tables, built into models
+            return
+        holder = dataclasses.replace(scenario, obstacles=scenario.obstacles if segments[0] == "obstacles" else (),
+                                     wind=scenario.wind if segments[0] == "wind" else ())
+    replace_fields(holder, [(tuple(segments[depth:]), value)], tuple(segments[:depth]))

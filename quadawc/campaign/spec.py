@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 from quadawc.scenario.scenario import Scenario
 from quadawc.scenario.random_worlds import GENERATORS
+from quadawc.validate import LIMITS, is_number, within
 
 __all__ = ["SweepError", "Axis", "WorldSpec", "TimeSeriesSpec", "SweepSpec", "RunSpec", "campaign_size",
-           "world_keywords"]
+           "world_keywords", "check_world_size"]
 
 
 class SweepError(ValueError):
@@ -84,6 +85,24 @@ def world_keywords(generator: str) -> set[str]:
     signature = inspect.signature(GENERATORS[generator])
     return {name for name, p in signature.parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY} - {
         "vehicle_radius_m"}
+
+
+def check_world_size(parameters: dict, where: str) -> None:
+    """Refuse world parameters that would generate more obstacles, or try more draws, than :data:`LIMITS` allows.
+
+    Checked before a generator runs (it builds every obstacle in memory); parameters that are
+    not numbers are left to the generator, which names what it expects.
+    """
+    for key, limit, what in (("count", LIMITS.world_obstacles, "pillars"),
+                             ("clutter", LIMITS.world_obstacles, "clutter boxes"),
+                             ("max_tries", LIMITS.world_tries, "draws per obstacle")):
+        value = parameters.get(key)
+        if is_number(value):
+            within(f"{where}.{key}", value, limit, what, "a smaller world", error=SweepError)
+    rooms = parameters.get("rooms")
+    if isinstance(rooms, (list, tuple)) and len(rooms) == 2 and all(is_number(n) for n in rooms):
+        within(f"{where}.rooms", float(rooms[0]) * float(rooms[1]), LIMITS.world_obstacles, "rooms",
+               "fewer rooms", error=SweepError)
 
 
 @dataclass(frozen=True)

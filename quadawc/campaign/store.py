@@ -21,6 +21,8 @@ from typing import IO, Any, Callable, Sequence
 
 from quadawc import __version__
 from quadawc.campaign.spec import RunSpec, SweepError, SweepSpec
+from quadawc.scenario.config import read_text
+from quadawc.validate import integer, string
 
 __all__ = ["read_results", "read_campaign", "arrival_table", "fingerprint", "check_out", "lock_results", "resume",
            "atomic_write_table", "part_path", "runs_dir", "timeseries_path"]
@@ -160,14 +162,44 @@ def fingerprint(runs: Sequence[RunSpec], spec: SweepSpec) -> str:
 
 
 def read_campaign(out: str | Path) -> dict:
-    """The ``campaign.json`` of a results folder: spec, axes, size, fingerprint."""
+    """The ``campaign.json`` of a results folder: spec, axes, size, fingerprint.
+
+    Raises
+    ------
+    SweepError
+        If it is missing, unreadable, not JSON, or not shaped as :func:`run_sweep` writes it
+        (naming the key at fault).
+    """
     path = Path(out) / "campaign.json"
+    if not path.exists() and not path.is_symlink():
+        raise SweepError(f"{out}: not a sweep results folder (no campaign.json)")
+    text = read_text(path, SweepError, "a campaign.json")
     try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SweepError(f"{out}: not a sweep results folder (no campaign.json)") from None
-    except (OSError, json.JSONDecodeError) as error:
-        raise SweepError(f"{path}: cannot read: {error}") from None
+        record = json.loads(text)
+    except (ValueError, RecursionError) as error:
+        raise SweepError(f"{path}: cannot read: {type(error).__name__}: {error}") from None
+    _check_record(record, path)
+    return record
+
+
+def _check_record(record: Any, path: Path) -> None:
+    """Refuse a ``campaign.json`` whose keys are not of the types :func:`_campaign_record` writes."""
+    if not isinstance(record, dict):
+        raise SweepError(f"{path}: expected a JSON object, got {type(record).__name__}")
+    for key in ("name", "description", "fingerprint"):
+        if key in record:
+            string(f"{path}: {key}", record[key], error=SweepError)
+    if record.get("total_runs") is not None:
+        integer(f"{path}: total_runs", record["total_runs"], minimum=0, error=SweepError)
+    axes = record.get("axes", [])
+    if not isinstance(axes, list) or not all(isinstance(axis, dict) for axis in axes):
+        raise SweepError(f"{path}: axes: expected an array of objects, got {axes!r}"[:300])
+    for i, axis in enumerate(axes):
+        fields = axis.get("fields", [])
+        if not isinstance(fields, list) or not all(isinstance(f, str) for f in fields):
+            raise SweepError(f"{path}: axes[{i}].fields: expected an array of field names, got {fields!r}"[:300])
+        if axis.get("label") is not None:
+            string(f"{path}: axes[{i}].label", axis["label"], error=SweepError)
 
 
 def _campaign_record(spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> dict:
@@ -242,15 +274,9 @@ def lock_results(out: Path) -> IO:
 
 def _done_runs(out: Path) -> dict[int, str]:
     """Run id -> run key of every run that the parts in ``out`` hold."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     done: dict[int, str] = {}
     for path in _part_files(out):
-        try:
-            table = pq.read_table(path, columns=["run_id", "run_key"])
-        except (OSError, pa.ArrowInvalid) as error:
-            raise SweepError(f"{path}: cannot read: {error}") from None
+        table = _read_part(path, ("run_id", "run_key"))
         for run_id, key in zip(table.column("run_id").to_pylist(), table.column("run_key").to_pylist()):
             if run_id in done:
                 raise SweepError(f"{out}: run {run_id} appears in two parts")
@@ -280,6 +306,32 @@ def resume(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str
 
 # ----------------------------------------------------------------------------- reading
 
+def _read_part(path: Path, columns: Sequence[str] | None = None):
+    """The Arrow table of one Parquet part (only ``columns`` if given), refused unless it is one of sweep results.
+
+    Every part holds ``run_id`` (integers), ``run_key``, ``strategy``, ``termination``
+    (strings) and ``reached`` (booleans); a file without them is not one.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not path.is_file():  # a folder, a device: never read
+        raise SweepError(f"{path}: not a regular file, expected a Parquet part of sweep results")
+    try:
+        schema = pq.read_schema(path)
+        types = {"run_id": (pa.types.is_integer, "integers"), "run_key": (pa.types.is_string, "strings"),
+                 "strategy": (pa.types.is_string, "strings"), "termination": (pa.types.is_string, "strings"),
+                 "reached": (pa.types.is_boolean, "booleans")}
+        for column in columns or types:
+            is_type, kind = types[column]
+            if column not in schema.names or not is_type(schema.field(column).type):
+                found = f"of type {schema.field(column).type}" if column in schema.names else "missing"
+                raise SweepError(f"{path}: not a part of sweep results: column {column!r} ({kind}) is {found}")
+        return pq.read_table(path, columns=list(columns) if columns else None)
+    except (OSError, pa.ArrowException) as error:
+        raise SweepError(f"{path}: cannot read: {error}") from None
+
+
 def read_results(out: str | Path):
     """All finished runs of a sweep as one :class:`pandas.DataFrame`, sorted by ``run_id``.
 
@@ -292,7 +344,6 @@ def read_results(out: str | Path):
     """
     import pandas as pd
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     out = Path(out)
     if out.name == "runs" and not (out / "runs").is_dir():
@@ -306,11 +357,11 @@ def read_results(out: str | Path):
         return pd.DataFrame(columns=["run_id"])
     tables = []
     for path in files:
-        try:
-            tables.append(pq.read_table(path))
-        except (OSError, pa.ArrowInvalid) as error:
-            raise SweepError(f"{path}: cannot read: {error}") from None
-    frame = pa.concat_tables(tables, promote_options="default").to_pandas()
+        tables.append(_read_part(path))
+    try:
+        frame = pa.concat_tables(tables, promote_options="default").to_pandas()
+    except pa.ArrowException as error:
+        raise SweepError(f"{out}: parts of different schemas (a part of another campaign?): {error}") from None
     frame = frame.sort_values("run_id", kind="stable").reset_index(drop=True)
     duplicated = frame["run_id"].duplicated()
     if duplicated.any():

@@ -20,19 +20,18 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
-import types
 import typing
 from pathlib import Path
 from typing import Any, Callable
 
 from quadawc.scenario.scenario import AWC_DEADZONES, Gains, Guidance, Scenario, Simulation, paper_case
-from quadawc.validate import choice
+from quadawc.validate import annotated, choice, integer, kind, shown
 from quadawc.model.sensor import Sensor
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere
 
-__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict", "read_toml", "build_list",
+__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict", "read_toml", "read_text", "build_list",
            "OBSTACLE_KINDS", "WIND_KINDS"]
 
 
@@ -54,60 +53,10 @@ _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loo
               "destination_m", "obstacles", "wind", *_TABLES}
 
 
-def _type_name(value: Any) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
-            dict: "a table"}.get(type(value), type(value).__name__)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _convert(value: Any, annotation: Any, where: str) -> Any:
-    """Check ``value`` against a field's type and convert TOML arrays to tuples."""
-    origin = typing.get_origin(annotation)
-    if origin in (typing.Union, types.UnionType):  # an optional field: TOML has no null, so the value is given
-        inner = [a for a in typing.get_args(annotation) if a is not type(None)]
-        if len(inner) == 1:
-            return _convert(value, inner[0], where)
-    if annotation is float:
-        if not _is_number(value):
-            raise ConfigError(f"{where}: expected a number, got {_type_name(value)} {value!r}")
-        return float(value)
-    if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {_type_name(value)} {value!r}")
-        return value
-    if annotation is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {_type_name(value)} {value!r}")
-        return value
-    if annotation is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {_type_name(value)} {value!r}")
-        return value
-    if origin is tuple:
-        items = typing.get_args(annotation)
-        if not isinstance(value, list):
-            raise ConfigError(f"{where}: expected an array of {len(items)} numbers, got {_type_name(value)} {value!r}")
-        if len(value) != len(items):
-            raise ConfigError(f"{where}: expected {len(items)} numbers, got {len(value)}")
-        return tuple(_convert(v, t, f"{where}[{i}]") for i, (v, t) in enumerate(zip(value, items)))
-    if annotation is tuple:  # a 3x3 gain: a number, 3 numbers or 3 rows of 3
-        if _is_number(value):
-            return float(value)
-        if isinstance(value, list) and all(_is_number(v) for v in value):
-            return tuple(float(v) for v in value)
-        if isinstance(value, list) and all(isinstance(r, list) and all(_is_number(v) for v in r) for r in value):
-            return tuple(tuple(float(v) for v in r) for r in value)
-        raise ConfigError(f"{where}: expected a number, 3 numbers or a 3x3 array, got {value!r}")
-    raise ConfigError(f"{where}: unsupported field type {annotation!r}")  # pragma: no cover
-
-
 def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any:
     """Construct dataclass ``cls`` from a TOML table, naming ``where`` in every error."""
     if not isinstance(table, dict):
-        raise ConfigError(f"{where}: expected a table, got {_type_name(table)} {table!r}")
+        raise ConfigError(f"{where}: expected a table, got {kind(table)} {shown(table)}")
     hints = typing.get_type_hints(cls)
     names = [f.name for f in dataclasses.fields(cls)]
     kwargs = {}
@@ -116,7 +65,11 @@ def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any
             continue
         if key not in names:
             raise ConfigError(f"{where}: unknown key {key!r}; expected one of {', '.join(names)}")
-        kwargs[key] = _convert(value, hints[key], f"{where}.{key}")
+        kwargs[key] = annotated(f"{where}.{key}", value, hints[key], error=ConfigError)
+    missing = [f.name for f in dataclasses.fields(cls) if f.name not in kwargs and f.name not in skip
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    if missing:
+        raise ConfigError(f"{where}: missing key {missing[0]!r} (a {cls.__name__} needs {', '.join(missing)})")
     try:
         return cls(**kwargs)
     except ConfigError:
@@ -152,19 +105,19 @@ def build_list(items: Any, kinds: dict[str, type], where: str,
         Naming the item and field at fault.
     """
     if not isinstance(items, list):
-        raise ConfigError(f"{where}: expected an array of tables ([[{where.split(': ')[-1]}]]), got {_type_name(items)}")
+        raise ConfigError(f"{where}: expected an array of tables ([[{where.split(': ')[-1]}]]), got {kind(items)}")
     built = []
     for i, item in enumerate(items):
         here = f"{where}[{i}]"
         if not isinstance(item, dict):
-            raise ConfigError(f"{here}: expected a table, got {_type_name(item)} {item!r}")
-        kind = item.get("type")
-        if not isinstance(kind, str) or kind not in kinds:
-            raise ConfigError(f"{here}.type: expected one of {', '.join(map(repr, kinds))}, got {kind!r}")
+            raise ConfigError(f"{here}: expected a table, got {kind(item)} {shown(item)}")
+        model = item.get("type")
+        if not isinstance(model, str) or model not in kinds:
+            raise ConfigError(f"{here}.type: expected one of {', '.join(map(repr, kinds))}, got {shown(model)}")
         table = dict(item)
         if extra is not None:
-            table = extra(kind, table, here)
-        built.append(_build(kinds[kind], table, here, skip=("type",)))
+            table = extra(model, table, here)
+        built.append(_build(kinds[model], table, here, skip=("type",)))
     return tuple(built)
 
 
@@ -198,12 +151,13 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         except (DesignError, ValueError) as error:
             raise ConfigError(f"gains = \"design\": {error}") from None
 
-    def gust_magnitude(kind: str, table: dict, here: str) -> dict:
+    def gust_magnitude(model: str, table: dict, here: str) -> dict:
         # A gust may be given as a multiple of one propeller's maximum thrust, as the paper does.
-        if kind in ("rectangular_gust", "one_minus_cosine") and "magnitude_propeller_thrusts" in table:
+        if model in ("rectangular_gust", "one_minus_cosine") and "magnitude_propeller_thrusts" in table:
             if "magnitude_n" in table:
                 raise ConfigError(f"{here}: give magnitude_n or magnitude_propeller_thrusts, not both")
-            fraction = _convert(table.pop("magnitude_propeller_thrusts"), float, f"{here}.magnitude_propeller_thrusts")
+            fraction = annotated(f"{here}.magnitude_propeller_thrusts", table.pop("magnitude_propeller_thrusts"), float,
+                                 error=ConfigError)
             table["magnitude_n"] = fraction * vehicle.max_propeller_thrust_n
         return table
 
@@ -215,9 +169,9 @@ def _scenario(data: dict, prefix: str) -> Scenario:
                             ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
                             ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float])):
         if key in data:
-            parts[key] = _convert(data[key], annotation, key)
+            parts[key] = annotated(key, data[key], annotation, error=ConfigError)
     if "case" in data:
-        case = data["case"]
+        case = integer("case", data["case"], error=ConfigError)
         try:
             chosen = paper_case(case)
         except ValueError as error:
@@ -233,23 +187,33 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         raise ConfigError(str(error)) from None
 
 
-def read_toml(path: str | Path, error: type[ValueError] = ConfigError) -> tuple[dict, str]:
-    """Parsed TOML and its text; a missing, unreadable or invalid file raises ``error`` naming it."""
+def read_text(path: str | Path, error: type[ValueError] = ConfigError, what: str = "a TOML file",
+              limit: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of the regular file ``path`` of at most ``limit`` bytes; otherwise ``error`` naming it.
+
+    A device or a FIFO (``/dev/zero``) is refused before it is opened, a larger file after
+    ``limit + 1`` bytes: neither is ever read whole.
+    """
     path = Path(path)
     try:
-        if path.exists() and not path.is_dir() and not path.is_file():  # /dev/zero, a FIFO: never read them whole
-            raise error(f"{path}: not a regular file, expected a TOML file")
+        if path.exists() and not path.is_dir() and not path.is_file():
+            raise error(f"{path}: not a regular file, expected {what}")
         with open(path, "rb") as handle:
-            data = handle.read(MAX_FILE_BYTES + 1)
-        if len(data) > MAX_FILE_BYTES:
-            raise error(f"{path}: larger than {MAX_FILE_BYTES // 1024**2} MiB, not a scenario or sweep file")
-        text = data.decode("utf-8")
+            data = handle.read(limit + 1)
+        if len(data) > limit:
+            raise error(f"{path}: larger than {limit / 1024**2:g} MiB, too large for {what}")
+        return data.decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise error(f"{path}: is a directory, expected a TOML file") from None
+        raise error(f"{path}: is a directory, expected {what}") from None
     except (OSError, UnicodeDecodeError) as problem:
         raise error(f"{path}: cannot read: {problem}") from None
+
+
+def read_toml(path: str | Path, error: type[ValueError] = ConfigError) -> tuple[dict, str]:
+    """Parsed TOML and its text; a missing, unreadable or invalid file raises ``error`` naming it."""
+    text = read_text(path, error, "a TOML file")
     try:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as problem:

@@ -267,7 +267,8 @@ class Scenario:
         for name in ("start_m", "destination_m"):
             point = np.array(getattr(self, name))
             for i in range(world.shape[0]):
-                clearance = _signed_distance(point[0], point[1], point[2], world, i)
+                with np.errstate(over="ignore", invalid="ignore"):  # a point near 1e300 m: inf or nan, not inside
+                    clearance = _signed_distance(point[0], point[1], point[2], world, i)
                 if clearance < self.vehicle.radius_m:
                     kind = type(self.obstacles[i]).__name__.lower()
                     raise ValueError(
