@@ -25,6 +25,7 @@ from quadawc.model.world import Box, Cylinder, Sphere
 __all__ = [
     "CASE_COLORS",
     "STYLE",
+    "cube_limits",
     "plot_trajectories",
     "plot_propeller_speeds",
     "plot_distance",
@@ -126,6 +127,23 @@ def draw_obstacle(ax, obstacle) -> None:
 
 
 @_styled
+def cube_limits(ax, points) -> float:
+    """Equal limits on the three axes of a 3-D ``ax`` around ``points`` (m, in I; altitude -z drawn up).
+
+    Non-finite points are left out; the cube is at least 1 m wide, with 0.3 m of margin.
+    Returns its half-width (m).
+    """
+    allp = np.asarray(points, dtype=float)
+    allp = allp[np.all(np.isfinite(allp), axis=1)]
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    span = max(float(np.max(hi - lo)), 1.0) / 2 + 0.3
+    mid = (lo + hi) / 2
+    ax.set_xlim(mid[0] - span, mid[0] + span)
+    ax.set_ylim(mid[1] - span, mid[1] + span)
+    ax.set_zlim(-mid[2] - span, -mid[2] + span)
+    return span
+
+
 def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path | None = None,
                       title: str = "") -> Figure:
     """3-D trajectories with the obstacles, start and destination (the paper's Figure 6)."""
@@ -147,14 +165,7 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("altitude -z (m)")
-    allp = np.concatenate([r.positions for r in results] + [start[None], goal[None]])
-    allp = allp[np.all(np.isfinite(allp), axis=1)]
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    span = max(float(np.max(hi - lo)), 1.0) / 2 + 0.3
-    mid = (lo + hi) / 2
-    ax.set_xlim(mid[0] - span, mid[0] + span)
-    ax.set_ylim(mid[1] - span, mid[1] + span)
-    ax.set_zlim(-mid[2] - span, -mid[2] + span)
+    cube_limits(ax, np.concatenate([r.positions for r in results] + [start[None], goal[None]]))
     ax.view_init(elev=28, azim=-115)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title or "Trajectories")

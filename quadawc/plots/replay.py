@@ -29,7 +29,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from quadawc.plots.figures import STYLE, draw_obstacle
+from quadawc.plots.figures import STYLE, cube_limits, draw_obstacle
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
 
 __all__ = ["animate", "Animation", "VIDEO_SUFFIXES"]
@@ -257,14 +257,7 @@ class _Replay:
         if goal is not None:
             ax.scatter(goal[0], goal[1], -goal[2], color="gold", edgecolor="k", s=110, marker="*")
             points.append(np.array([goal]))
-        allp = np.concatenate(points)
-        allp = allp[np.all(np.isfinite(allp), axis=1)]
-        lo, hi = allp.min(axis=0), allp.max(axis=0)
-        span = max(float(np.max(hi - lo)), 1.0) / 2 + 0.3
-        mid = (lo + hi) / 2
-        ax.set_xlim(mid[0] - span, mid[0] + span)
-        ax.set_ylim(mid[1] - span, mid[1] + span)
-        ax.set_zlim(-mid[2] - span, -mid[2] + span)
+        span = cube_limits(ax, np.concatenate(points))
         ax.set_box_aspect((1, 1, 1))
         ax.view_init(elev=28, azim=-115)
         ax.set_xlabel("x (m)", fontsize=8)
