@@ -17,10 +17,12 @@ from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["INT64_MAX", "is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
-           "choice", "path", "annotated", "kind", "shown", "LIMITS", "Limits", "within", "matrix3"]
+__all__ = ["is_number", "number", "numbers", "positive", "non_negative", "integer", "boolean", "string", "vector",
+           "choice", "path", "annotated", "kind", "shown", "INT64_MAX", "LIMITS", "Limits", "within", "matrix3"]
 
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
+#: The largest integer a file may give: TOML's, and the compiled kernel's (64-bit signed).
+INT64_MAX = 2**63 - 1
 
 
 class Limits:
@@ -44,7 +46,9 @@ class Limits:
     log_bytes_per_flight = 2 * 1024**3
     log_bytes_per_batch = 4 * 1024**3
     gust_points = 10_000
-    campaign_runs = 10**6  # a sweep's runs (each expanded run holds its scenario in memory)
+    # A sweep's runs: each expanded run holds its scenario and parameters in memory before the
+    # first flight, about 1.5 KB and 0.3 ms of CPU for the paper's scenario (250,000 runs: ~375 MB, ~80 s).
+    campaign_runs = 250_000
     world_obstacles = 100_000  # a generated world's pillars, clutter boxes or rooms (1e5 pillars: ~2 s to place)
     world_tries = 100_000  # draws a generator may make to place one obstacle
     dask_timeout_s = 3600.0  # the longest a sweep waits for a Dask scheduler to answer (s)
@@ -159,10 +163,6 @@ def non_negative(name: str, value, *, error: type[Exception] = ValueError) -> fl
     if not is_number(value) or not math.isfinite(value) or not value >= 0:
         raise error(f"{name}: must be a number >= 0, got {shown(value)}")
     return float(value)
-
-
-#: The largest integer a file may give: TOML's, and the compiled kernel's (64-bit signed).
-INT64_MAX = 2**63 - 1
 
 
 def integer(name: str, value, *, minimum: int | None = None, maximum: int = INT64_MAX,

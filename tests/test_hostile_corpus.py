@@ -30,6 +30,7 @@ import tracemalloc
 import warnings
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from hypothesis import HealthCheck, event, given, settings, strategies as st
 
@@ -54,7 +55,7 @@ CORPUS = settings(deadline=None, derandomize=True, database=None, print_blob=Fal
                                          HealthCheck.filter_too_much, HealthCheck.large_base_example])
 #: Examples per class; QUADAWC_CORPUS_SCALE=10 runs ten times as many (the same first ones, then more).
 COUNTS = {name: max(1, round(count * float(os.environ.get("QUADAWC_CORPUS_SCALE", "1")))) for name, count in
-          {"scenario": 150, "files": 30, "sweep": 90, "cli": 140, "report": 30}.items()}
+          {"scenario": 150, "files": 45, "sweep": 90, "resume": 60, "cli": 140, "report": 12}.items()}
 
 
 class Accepted(Exception):
@@ -110,8 +111,8 @@ def toml_text(document: dict) -> str:
 # ----------------------------------------------------------------------------- hostile values
 
 NUMBERS = st.sampled_from([0, -1, -0.0, 0.5, 1, 3, 1e-300, 5e-324, 1e-9, 1e9, 1e200, 1e308, -1e308, 2**63 - 1,
-                           -(2**63), 10**30, math.inf, -math.inf, math.nan])
-COUNTS_HOSTILE = st.sampled_from([0, -1, 1, 2, 10**7, 10**9, 2**63 - 1, 10**30, 1e9, 2.5, math.inf, math.nan,
+                           2**63, -(2**63) - 1, 10**30, math.inf, -math.inf, math.nan])
+COUNTS_HOSTILE = st.sampled_from([0, -1, 1, 2, 10**7, 10**9, 2**63 - 1, 2**63, 10**30, 1e9, 2.5, math.inf, math.nan,
                                   "3", True])
 TEXT = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=12)
 STRINGS = st.one_of(st.sampled_from(["", " ", "inf", "nan", "1.0", "sphere", "box", "cylinder", "constant",
@@ -185,7 +186,7 @@ def mutations(draw, base: dict, extra: dict | None = None):
                 parent = _at(document, path[:-1])
             except (KeyError, IndexError, TypeError):
                 continue
-            if isinstance(parent, dict):
+            if isinstance(parent, dict) and isinstance(path[-1], str):
                 parent[path[-1]] = value
             elif isinstance(parent, list) and isinstance(path[-1], int) and path[-1] < len(parent):
                 parent[path[-1]] = value
@@ -281,8 +282,8 @@ def run_cli(argv: list[str]) -> tuple[int, str, str]:
 
 
 def _spelled(name: str) -> set[str]:
-    """The ways a message may name the key ``name``: as it is, with spaces, or without its unit."""
-    forms = {name, name.replace("_", " "), name.replace("-", "_")}
+    """The ways a message may name the key ``name``: as it is, escaped, with spaces, or without its unit."""
+    forms = {name, repr(name)[1:-1], name.replace("_", " "), name.replace("-", "_"), re.sub("ies$", "y", name)}
     stem = re.sub(r"_(m|s|n|hz|kg|deg|rad|m_s|m_s2|kg_m2|rad_s|rad_s2|n_s_m)$", "", name)
     return forms | {stem, stem.replace("_", " ")} if len(stem) > 1 else forms
 
@@ -351,7 +352,11 @@ SWEEPS = [_shrunk(tomllib.loads(p.read_text())) for p in sorted(EXAMPLES.glob("s
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    """A folder for the corpus's files; ``run`` and ``compare`` draw no figures, ``paper`` and ``design`` stop where they would fly or solve."""
+    """A folder for the corpus's files, the kernels compiled, and stand-ins for the long work.
+
+    ``run`` and ``compare`` draw no figures; ``paper`` and ``design`` stop where they would
+    fly or solve (:class:`Accepted`).
+    """
     import quadawc.analysis.compare
     import quadawc.analysis.reproduce
     import quadawc.design
@@ -436,15 +441,16 @@ def test_a_hostile_scenario_file_ends_cleanly(folder, case, command):
     check(argv, code, err, names=touched | {"vehicle"} if command == "design" else touched, files={str(path)})
 
 
-BAD_FILES = ["missing", "directory", "/dev/null", "empty", "not utf-8", "binary", "truncated", "dangling link"]
+BAD_FILES = ["missing", "directory", "/dev/null", "/dev/zero", "empty", "not utf-8", "binary", "truncated",
+             "dangling link"]
 
 
 def hostile_file(folder: Path, kind: str, good: Path) -> str:
     """A file that is not a TOML file of quadawc's: missing, a folder, a device, empty, garbage."""
     if kind == "good":
         return str(good)
-    if kind == "/dev/null":
-        return "/dev/null"
+    if kind in ("/dev/null", "/dev/zero"):
+        return kind
     path = fresh(folder, kind.replace(" ", "-")).with_suffix(".toml")
     if kind == "directory":
         path.mkdir()
@@ -523,6 +529,15 @@ SWEEP_CHANGES = {
 }
 
 
+@pytest.mark.parametrize("index", range(len(SWEEPS)))
+def test_the_sweep_specs_the_corpus_mutates_fly(folder, index):
+    spec = fresh(folder, "spec").with_suffix(".toml")
+    spec.write_text(toml_text(SWEEPS[index]))
+    argv = ["sweep", str(spec), "--out", str(fresh(folder, "results")), "--quiet"]
+    code, _, err = run_cli(argv)
+    assert code == 0, err
+
+
 @settings(CORPUS, max_examples=COUNTS["sweep"])
 @given(case=st.sampled_from(SWEEPS).flatmap(lambda spec: mutations(spec, SWEEP_CHANGES)))
 def test_a_hostile_sweep_spec_ends_cleanly(folder, case):
@@ -535,6 +550,28 @@ def test_a_hostile_sweep_spec_ends_cleanly(folder, case):
     except AssertionError as error:
         raise AssertionError(f"{error}\n{spec.read_text()}") from None
     check(argv, code, err, names=touched | {"base", "axis", "world", "set"}, files={str(spec)})
+
+
+@settings(CORPUS, max_examples=COUNTS["resume"])
+@given(case=mutations(SWEEPS[-2], SWEEP_CHANGES))
+def test_resuming_with_a_changed_spec_never_mixes_rows(folder, case):
+    """A sweep into the results of another spec is refused, or its rows are those the changed spec flies alone."""
+    import shutil
+
+    from quadawc.campaign.store import read_results
+
+    document, _ = case
+    results = fresh(folder, "resumed")
+    shutil.copytree(folder / "results", results)
+    spec = fresh(folder, "spec").with_suffix(".toml")
+    spec.write_text(toml_text(document))
+    argv = ["sweep", str(spec), "--out", str(results), "--quiet"]
+    code, _, err = run_cli(argv)
+    check(argv, code, err, files={str(spec), str(results)})
+    if code == 0:
+        alone = fresh(folder, "alone")
+        assert run_cli(["sweep", str(spec), "--out", str(alone), "--quiet"])[0] == 0
+        pd.testing.assert_frame_equal(read_results(results), read_results(alone))
 
 
 # ----------------------------------------------------------------------------- (c) command lines

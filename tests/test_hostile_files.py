@@ -68,6 +68,8 @@ def test_a_device_or_a_huge_file_is_not_read_whole(tmp_path, capsys):
     ('[[axis]]\nfield = "vehicle.mass_kg"\nrelative = true\ndistribution = "choice"\nvalues = [1.0, -1.0]\n',
      "axis[0] (vehicle.mass_kg).values[1]: vehicle.mass_kg: must be a positive number, got -1.01"),
     ('[set]\nvehicle = "heavy"\n', "set.vehicle: is a table of Vehicle fields"),
+    ('[set]\nwind = " "\n', "set.wind[0]: expected a wind model, got ' '"),  # a string has an encode()
+    ('[set]\nobstacles = "ab"\n', "set.obstacles[0]: expected a Sphere, Box or Cylinder, got 'a'"),
     ('[[axis]]\nfield = "vehicle.mass_kg"\ndistribution = "uniform"\nlow = -1e308\nhigh = 1e308\n',
      "high - low must be a finite number"),
 ])
@@ -184,3 +186,22 @@ def test_a_damaged_results_folder_ends_in_one_line(results, tmp_path, capsys, ta
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(damaged) in err[0] and message in err[0], err
+
+
+def test_dollar_signs_in_names_are_drawn_as_written(tmp_path, capsys):
+    # Matplotlib reads "$...$" as mathtext and "\frac{" there does not parse: the names a user
+    # gives (scenario, campaign, axis label and value names) must reach the figures as text.
+    name = "a $\\frac{$ b"
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'name = "{name.replace(chr(92), chr(92) * 2)}"\ncase = 3\n[simulation]\nduration_s = 0.3\n')
+    assert main(["run", str(scenario), "--out", str(tmp_path / "run")]) == 0
+    assert (tmp_path / "run" / "trajectory.png").stat().st_size > 0
+    spec = tmp_path / "sweep.toml"
+    spec.write_text('name = "cost $\\\\frac{$"\nbase = "paper"\n[set]\nsimulation.duration_s = 0.05\n'
+                    '[[axis]]\nfield = "wind[0].magnitude_n"\nlabel = "gust $\\\\frac{$ (N)"\nvalues = [0.0, 1.0]\n'
+                    'names = ["$\\\\frac{$", "b"]\n'
+                    '[[axis]]\nfield = "strategy"\nvalues = ["clip", "paper-static"]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "sweep"), "--quiet"]) == 0
+    assert main(["report", str(tmp_path / "sweep"), "--out", str(tmp_path / "report")]) == 0
+    assert len(list((tmp_path / "report").glob("*.png"))) >= 2
+    assert "error" not in capsys.readouterr().err

@@ -114,7 +114,7 @@ def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_pa
 
 
 @pytest.mark.parametrize("text, message", [
-    ('repeats = 1000000000\n', "repeats: 1000000000 replicates, more than the 1000000 runs"),
+    ('repeats = 1000000000\n', "repeats: 1000000000 replicates, more than the 250000 runs"),
     ('repeats = 1000\n[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nnum = 1000\n'
      '[[axis]]\nfield = "vehicle.mass_kg"\nstart = 0.9\nstop = 1.1\nnum = 1000\n', "axis: 1e+09 runs"),
     ('[[axis]]\nfield = "wind[0].magnitude_n"\nstart = 0.0\nstop = 4.0\nnum = 1000000000\n',

@@ -23,7 +23,7 @@ from quadawc.sim.runner import simulate_batch
 from quadawc.scenario.scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
 from quadawc.sim.result import Result
 from quadawc.strategies import STRATEGIES
-from quadawc.validate import LIMITS, number, within
+from quadawc.validate import LIMITS, number, shown, within
 from quadawc.model.wind import RectangularGust
 
 __all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust", "write_comparison",
@@ -50,7 +50,7 @@ def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
     name, *options = entry.split(":")
     if name not in STRATEGIES:
         raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)} (with :box, :propeller, :exact, "
-                         f":delayed, :open or :designed for the AWC's reading), got {entry!r}")
+                         f":delayed, :open or :designed for the AWC's reading), got {shown(entry)}")
     changes = {"saturation": True, "strategy": name}
     designed = False
     for option in options:
@@ -61,7 +61,7 @@ def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
         elif option == "designed":
             designed = True
         else:
-            raise ValueError(f"strategy {entry!r}: unknown option {option!r}; expected one of "
+            raise ValueError(f"strategy {shown(entry)}: unknown option {shown(option)}; expected one of "
                              f"{', '.join((*AWC_DEADZONES, *AWC_LOOPS, 'designed'))}")
     flown = dataclasses.replace(scenario, **changes)
     if designed:

@@ -175,6 +175,13 @@ def _figure(size: tuple[float, float]):
     return fig, fig.subplots()
 
 
+def _literal(text) -> str:
+    """``text`` as Matplotlib should draw it, with no mathtext (:func:`quadawc.plots.figures.literal`)."""
+    from quadawc.plots.figures import literal
+
+    return literal(text)
+
+
 def _despine(ax) -> None:
     """Hide the top and right spines of ``ax``."""
     ax.spines["top"].set_visible(False)
@@ -301,7 +308,7 @@ def _plot_path_lengths(sweep: _Sweep, path: Path) -> Path:
                 transform=ax.get_xaxis_transform(), fontsize=8, color="0.3")
     ax.set_xticks(positions, strategies, rotation=20 if len(strategies) > 4 else 0)
     ax.set_ylabel("path length (m)")
-    ax.set_title(f"{sweep.name}: path length of the runs that arrived", fontsize=11, pad=16)
+    ax.set_title(f"{_literal(sweep.name)}: path length of the runs that arrived", fontsize=11, pad=16)
     _style(ax)
     return _save(fig, path)
 
@@ -323,7 +330,7 @@ def _plot_terminations(sweep: _Sweep, per_strategy: dict[str, dict], path: Path)
     ax.set_xlim(0, 1)
     ax.xaxis.set_major_formatter(PercentFormatter(1.0))
     ax.invert_yaxis()
-    ax.set_title(f"{sweep.name}: how the runs ended", fontsize=11)
+    ax.set_title(f"{_literal(sweep.name)}: how the runs ended", fontsize=11)
     ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.18 if len(strategies) > 2 else -0.3),
               fontsize=8)
     _despine(ax)
@@ -399,11 +406,11 @@ def _plot_arrival_vs_gust(sweep: _Sweep, gust: _GustCurves, path: Path) -> Path:
         ax.errorbar(curve.level + dodge, curve.rate, yerr=error, color=sweep.colors[strategy], label=strategy,
                     linewidth=2, marker=_MARKERS[k % len(_MARKERS)], markersize=6, capsize=3, elinewidth=1,
                     alpha=0.9)
-    ax.set_xlabel(_axis_label(gust.column, sweep.axes, gust.binned))
+    ax.set_xlabel(_literal(_axis_label(gust.column, sweep.axes, gust.binned)))
     ax.set_ylabel("arrival rate")
     ax.set_ylim(-0.03, 1.03)
     ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-    ax.set_title(f"{sweep.name}: arrival rate against gust magnitude\n"
+    ax.set_title(f"{_literal(sweep.name)}: arrival rate against gust magnitude\n"
                  f"({gust.runs_per_point}; bars: 95 % Wilson interval)", fontsize=11)
     _style(ax)
     ax.legend(title="strategy", frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -483,13 +490,14 @@ def _plot_heatmap(sweep: _Sweep, heat: _HeatMap, out: Path) -> Path:
                 ax.text(j, i, f"{100 * value:.0f}%\n(n={int(sizes.iat[i, j])})", ha="center", va="center",
                         fontsize=7 if rates.size > 30 else 8,
                         color="white" if value < 0.15 or value > 0.85 else "black")
-    ax.set_xticks(range(rates.shape[1]), [_fmt(v) for v in rates.columns], rotation=30 if rates.shape[1] > 6 else 0)
-    ax.set_yticks(range(rates.shape[0]), [_fmt(v) for v in rates.index])
-    ax.set_xlabel(_axis_label(heat.x, sweep.axes, heat.x_binned))
-    ax.set_ylabel(_axis_label(heat.y, sweep.axes, heat.y_binned))
+    ax.set_xticks(range(rates.shape[1]), [_literal(_fmt(v)) for v in rates.columns],
+                  rotation=30 if rates.shape[1] > 6 else 0)
+    ax.set_yticks(range(rates.shape[0]), [_literal(_fmt(v)) for v in rates.index])
+    ax.set_xlabel(_literal(_axis_label(heat.x, sweep.axes, heat.x_binned)))
+    ax.set_ylabel(_literal(_axis_label(heat.y, sweep.axes, heat.y_binned)))
     colorbar = fig.colorbar(image, ax=ax, format=PercentFormatter(1.0))
     colorbar.set_label("arrival rate")
-    ax.set_title(f"{sweep.name}: arrival rate", fontsize=11)
+    ax.set_title(f"{_literal(sweep.name)}: arrival rate", fontsize=11)
     return _save(fig, out / f"heatmap_{_file_part(heat.x)}_{_file_part(heat.y)}.png")
 
 

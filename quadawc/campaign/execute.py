@@ -9,6 +9,8 @@ the others in batches with the compiled batch kernel: on this machine
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import signal
 import sys
 import time
@@ -25,7 +27,7 @@ from quadawc.campaign.parse import load_spec
 from quadawc.campaign.rows import PartWriter, reached_count
 from quadawc.campaign.spec import RunSpec, SweepError, SweepSpec
 from quadawc.campaign.store import check_out, fingerprint, lock_results, resume
-from quadawc.validate import LIMITS, choice, integer, number, within
+from quadawc.validate import LIMITS, choice, integer, number, shown, within
 
 __all__ = ["DEFAULT_BATCH_SIZE", "SweepSummary", "SweepInterrupted", "run_sweep"]
 
@@ -206,27 +208,46 @@ def _fly_local(batches: list, spec: SweepSpec, writer: PartWriter, progress: _Pr
 
 
 def _fly_dask(client, batches: list, spec: SweepSpec, writer: PartWriter, progress: _Progress, stop: _Stop,
-              digest: str) -> None:
-    """One task per batch (its key names the campaign's fingerprint); parts are written here, as tasks finish."""
+              digest: str, where: str) -> None:
+    """One task per batch (its key names the campaign's fingerprint); parts are written here, as tasks finish.
+
+    A scheduler that goes away midway (killed, its machine lost) ends the flight with one
+    :class:`SweepError` that says how many runs are kept; Dask's own logging of the lost
+    connection is kept off the terminal meanwhile.
+    """
+    import logging
+
     from distributed import as_completed
 
     futures = {}
-    for batch in batches:
-        future = client.submit(simulate_items, *batch_items(batch, spec), 1, pure=False,
-                               key=f"quadawc-sweep-{digest[:12]}-{batch[0].run_id}")
-        futures[future.key] = (future, batch)
-    for future in as_completed([f for f, _ in futures.values()]):
-        if stop.requested:
-            break
-        try:
-            metrics, series = future.result()
-        except Exception:
-            if stop.requested:  # Ctrl-C in a terminal reaches the workers too
+    quiet = logging.getLogger("distributed.client")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        for batch in batches:
+            future = client.submit(simulate_items, *batch_items(batch, spec), 1, pure=False,
+                                   key=f"quadawc-sweep-{digest[:12]}-{batch[0].run_id}")
+            futures[future.key] = (future, batch)
+        for future in as_completed([f for f, _ in futures.values()]):
+            if stop.requested:
                 break
-            raise
-        batch = futures.pop(future.key)[1]
-        writer.write(batch, metrics, series)
-        progress.advance(batch, metrics)
+            try:
+                metrics, series = future.result()
+            except Exception:
+                if stop.requested:  # Ctrl-C in a terminal reaches the workers too
+                    break
+                raise
+            batch = futures.pop(future.key)[1]
+            writer.write(batch, metrics, series)
+            progress.advance(batch, metrics)
+    except (OSError, TimeoutError, concurrent.futures.CancelledError, asyncio.CancelledError) as error:
+        if stop.requested:
+            return
+        kept = progress.skipped + progress.simulated
+        raise SweepError(f"{where}: lost the scheduler midway ({type(error).__name__}: {shown(str(error), 120)}); "
+                         f"{kept} of {progress.total} runs are kept: run the same command again to resume") from None
+    finally:
+        quiet.setLevel(level)
     for future, _ in futures.values():
         future.cancel()
 
@@ -299,7 +320,7 @@ def run_sweep(
     label = "this machine" if executor == "local" else (
         f"a Dask LocalCluster ({len(client.scheduler_info()['workers'])} workers)" if cluster is not None
         else f"Dask at {dask_address}")
-    lock = shown = None
+    lock = counter = None
     interrupted = False
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -308,24 +329,24 @@ def run_sweep(
         skipped = len(runs) - len(pending)
         writer = PartWriter(spec, runs, out)
         batches = _batches(pending, batch_size)
-        shown = _Progress(progress, spec.name, len(runs), skipped)
+        counter = _Progress(progress, spec.name, len(runs), skipped)
         with _Stop() as stop:
             try:
                 if executor == "local":
-                    _fly_local(batches, spec, writer, shown, stop, workers)
+                    _fly_local(batches, spec, writer, counter, stop, workers)
                 else:
-                    _fly_dask(client, batches, spec, writer, shown, stop, digest)
+                    _fly_dask(client, batches, spec, writer, counter, stop, digest, f"--dask {dask_address or 'local'}")
                 interrupted = stop.requested
             except KeyboardInterrupt:
                 interrupted = True
     finally:
-        if shown is not None:
-            shown.close()
+        if counter is not None:
+            counter.close()
         close_dask(client, cluster)
         if lock is not None:
             lock.close()
-    summary = SweepSummary(out, len(runs), skipped, shown.simulated, interrupted, time.perf_counter() - start_time,
-                           label, shown.parts)
+    summary = SweepSummary(out, len(runs), skipped, counter.simulated, interrupted, time.perf_counter() - start_time,
+                           label, counter.parts)
     if interrupted:
         raise SweepInterrupted(summary)
     return summary

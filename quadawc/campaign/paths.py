@@ -165,11 +165,11 @@ def replace_fields(obj: Any, changes: list[tuple[tuple, Any]], prefix: tuple = (
         return dataclasses.replace(obj, **kwargs)
     except (ValueError, TypeError) as error:
         message = str(error)
-        # The dataclass names its own field first ("mass_kg: ..."): prefix it with where it lives.
+        # The dataclass names its own field first ("mass_kg: ...", "wind[0]: ..."): prefix it with where it lives.
         head = message.split(":", 1)[0]
         names = {f.name for f in dataclasses.fields(obj)}
-        if head in names:
-            raise FieldError(format_path(prefix + (head,)), message.split(":", 1)[1].strip()) from None
+        if _PATH.fullmatch(head) and parse_path(head)[0] in names:
+            raise FieldError(format_path(prefix + parse_path(head)), message.split(":", 1)[1].strip()) from None
         raise FieldError(format_path(prefix), message) from None
 
 

@@ -12,8 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from quadawc.scenario.scenario import Scenario
-from quadawc.scenario.random_worlds import GENERATORS
-from quadawc.validate import LIMITS, is_number, within
+from quadawc.scenario.random_worlds import GENERATORS, check_size
 
 __all__ = ["SweepError", "Axis", "WorldSpec", "TimeSeriesSpec", "SweepSpec", "RunSpec", "campaign_size",
            "world_keywords", "check_world_size"]
@@ -88,21 +87,13 @@ def world_keywords(generator: str) -> set[str]:
 
 
 def check_world_size(parameters: dict, where: str) -> None:
-    """Refuse world parameters that would generate more obstacles, or try more draws, than :data:`LIMITS` allows.
+    """Refuse world parameters that would generate more obstacles, or try more draws, than quadawc allows
+    (:data:`quadawc.validate.LIMITS`).
 
     Checked before a generator runs (it builds every obstacle in memory); parameters that are
     not numbers are left to the generator, which names what it expects.
     """
-    for key, limit, what in (("count", LIMITS.world_obstacles, "pillars"),
-                             ("clutter", LIMITS.world_obstacles, "clutter boxes"),
-                             ("max_tries", LIMITS.world_tries, "draws per obstacle")):
-        value = parameters.get(key)
-        if is_number(value):
-            within(f"{where}.{key}", value, limit, what, "a smaller world", error=SweepError)
-    rooms = parameters.get("rooms")
-    if isinstance(rooms, (list, tuple)) and len(rooms) == 2 and all(is_number(n) for n in rooms):
-        within(f"{where}.rooms", float(rooms[0]) * float(rooms[1]), LIMITS.world_obstacles, "rooms",
-               "fewer rooms", error=SweepError)
+    check_size(parameters, where, SweepError)
 
 
 @dataclass(frozen=True)

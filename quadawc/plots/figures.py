@@ -55,6 +55,12 @@ STYLE = {
 }
 
 
+def literal(text) -> str:
+    """``text`` drawn as written: Matplotlib reads what lies between two ``$`` as mathtext,
+    and a name given by the user (a scenario's, a campaign's, an axis label) may hold them."""
+    return str(text).replace("$", r"\$")
+
+
 def _styled(function):
     """Run a plotting function inside ``rc_context(STYLE)``: the style applies to its figure only."""
     @functools.wraps(function)
@@ -87,11 +93,11 @@ def _panels(results, labels) -> tuple[list, list[str]]:
     """``results`` as a list (one Result, or several) and a label for each ('' for one)."""
     if isinstance(results, (list, tuple)):
         results = list(results)
-        labels = list(labels) if labels is not None else [r.scenario.name for r in results]
+        labels = [literal(n) for n in (labels if labels is not None else [r.scenario.name for r in results])]
         if len(labels) != len(results):
             raise ValueError(f"labels: expected {len(results)}, got {len(labels)}")
         return results, labels
-    return [results], [labels[0] if labels else ""]
+    return [results], [literal(labels[0]) if labels else ""]
 
 
 def _shade_wind(ax, result) -> None:
@@ -156,7 +162,7 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     for i, (result, label) in enumerate(zip(results, labels)):
         p = result.positions
         ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=_color(result, i), lw=2,
-                label=f"{label}: {result.path_length_m:.2f} m, {result.termination.label}")
+                label=f"{literal(label)}: {result.path_length_m:.2f} m, {result.termination.label}")
         if not result.reached:
             ax.scatter(*p[-1, :2], -p[-1, 2], color=_color(result, i), marker="x", s=60)
     start, goal = np.array(scenario.start_m), np.array(scenario.destination_m)
@@ -168,7 +174,7 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     cube_limits(ax, np.concatenate([r.positions for r in results] + [start[None], goal[None]]))
     ax.view_init(elev=28, azim=-115)
     ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title or "Trajectories")
+    ax.set_title(literal(title) or "Trajectories")
     return _save(fig, path)
 
 
@@ -204,7 +210,7 @@ def plot_propeller_speeds(result, path: str | Path | None = None, title: str = "
         if len(results) > 1:
             ax.set_title(f"{name}: {result.termination.label} at {result.duration_s:.2f} s", fontsize=10)
     axes[-1, 0].set_xlabel("time (s)")
-    heading = title or "Propeller speeds" + (" (dashed: commanded)" if results[0].scenario.saturation else "")
+    heading = literal(title) or "Propeller speeds" + (" (dashed: commanded)" if results[0].scenario.saturation else "")
     if len(results) > 1:
         fig.suptitle(heading)
     else:
@@ -220,11 +226,11 @@ def plot_distance(results: Sequence, labels: Sequence[str], path: str | Path | N
     fig, ax, own = _axes(ax, (8, 4))
     _shade_wind(ax, results[0])
     for i, (result, label) in enumerate(zip(results, labels)):
-        ax.plot(result.time, result.column("distance_to_goal"), color=_color(result, i), lw=1.8, label=label)
+        ax.plot(result.time, result.column("distance_to_goal"), color=_color(result, i), lw=1.8, label=literal(label))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("distance to destination (m)")
     ax.set_ylim(bottom=0)
-    ax.set_title(title or "Distance to the destination")
+    ax.set_title(literal(title) or "Distance to the destination")
     ax.legend()
     return _save(fig, path) if own else fig
 
@@ -248,7 +254,7 @@ def _tracking(result, names, desired, ylabels, path, title, labels=None) -> Figu
                                       fontsize=10)
         axes[-1, column].set_xlabel("time (s)")
     axes[0, 0].legend(ncol=2, loc="upper right", fontsize=8)
-    fig.suptitle(title)
+    fig.suptitle(literal(title))
     return _save(fig, path)
 
 
@@ -302,13 +308,13 @@ def plot_top_view(scenario, path: str | Path | None = None, results: Sequence = 
     ax.plot([start[0], goal[0]], [start[1], goal[1]], color="0.5", ls=":", lw=1)
     for i, (result, label) in enumerate(zip(results, labels)):
         p = _plottable(result).positions
-        ax.plot(p[:, 0], p[:, 1], color=_color(result, i), lw=1.5, label=label)
+        ax.plot(p[:, 0], p[:, 1], color=_color(result, i), lw=1.5, label=literal(label))
     ax.scatter(*start[:2], color="k", zorder=5, label="start")
     ax.scatter(*goal[:2], color="gold", edgecolor="k", marker="*", s=150, zorder=5, label="destination")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or scenario.name)
+    ax.set_title(literal(title or scenario.name))
     if own:
         ax.legend(fontsize=8, loc="best")
         return _save(fig, path)
@@ -337,7 +343,7 @@ def plot_strategy_trajectories(results: dict, path: str | Path | None = None, ti
     side.set_title("altitude")
     handles, labels = top.get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
-    fig.suptitle(title)
+    fig.suptitle(literal(title))
     fig.tight_layout(rect=(0, 0.16, 1, 1))
     if path is not None:
         fig.savefig(Path(path), dpi=110)
@@ -373,5 +379,5 @@ def plot_largest_gust(largest: dict, path: str | Path | None = None, title: str 
         ax.text(bar.get_width(), bar.get_y() + bar.get_height() / 2, f" {label}", va="center", fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel("largest gust survived (N)")
-    ax.set_title(title or "Largest gust survived")
+    ax.set_title(literal(title) or "Largest gust survived")
     return _save(fig, path) if own else fig

@@ -29,7 +29,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from quadawc.plots.figures import STYLE, cube_limits, draw_obstacle
+from quadawc.plots.figures import STYLE, cube_limits, draw_obstacle, literal
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
 
 __all__ = ["animate", "Animation", "VIDEO_SUFFIXES"]
@@ -215,7 +215,7 @@ class _Replay:
         finite = commanded[np.isfinite(commanded)]
         ax.set_ylim(0, min(max(float(np.max(finite, initial=w_max)), w_max), 2 * w_max) * 1.08)
         ax.set_ylabel("speed (rad/s)", fontsize=8)
-        ax.set_title(f"{flight.label}: {flight.termination} at {flight.duration_s:.2f} s", fontsize=9,
+        ax.set_title(f"{literal(flight.label)}: {flight.termination} at {flight.duration_s:.2f} s", fontsize=9,
                      color=flight.color)
         ax.legend(ncol=4, fontsize=6, loc="lower right", handlelength=1.0, columnspacing=0.6)
         ax.text(0.01, 0.97, f"$\\bar\\omega$ = {w_max:g}", transform=ax.transAxes, fontsize=7, va="top")
@@ -269,7 +269,7 @@ class _Replay:
         for flight in self.flights:
             p = flight.positions
             ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=flight.color, lw=0.6, alpha=0.25)  # the whole path, faint
-            trail, = ax.plot([], [], [], color=flight.color, lw=2.0, label=flight.label)
+            trail, = ax.plot([], [], [], color=flight.color, lw=2.0, label=literal(flight.label))
             arms = [ax.plot([], [], [], color="0.15", lw=2.2)[0] for _ in range(2)]
             rotors = ax.scatter(np.zeros(4), np.zeros(4), np.zeros(4), s=60, c=np.zeros(4), cmap=_CLOSENESS,
                                 vmin=0.0, vmax=1.0, edgecolors="none", depthshade=False, zorder=5)
@@ -309,7 +309,7 @@ class _Replay:
             over = now >= flight.duration_s
             state = f"{flight.termination} at {flight.duration_s:.2f} s" if over else \
                 f"at w_max: {int(held.sum())}/4, sees {int(np.nan_to_num(flight.column('sensed_points')[row]))} pts"
-            lines.append(f"{flight.label[:22]:<22} {state}")
+            lines.append(f"{literal(flight.label[:22]):<22} {state}")
         self.status.set_text("\n".join(lines))
         self.clock.set_text(f"t = {now:6.2f} s   (simulated; video at {self.speed:g}x real time)")
         for cursor in self.cursors:

@@ -4,7 +4,7 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``awc_deadzone``
 (``"box"`` or ``"propeller"``), ``awc_loop`` (``"exact"``, ``"delayed"`` or ``"open"``),
 ``awc_box_limits`` (4 numbers), ``start_m``,
-``destination_m``, and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
+``destination_m``, ``ground_z_m`` (the ground plane's z in m, k down; no ground when absent), and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
 by the LMIs: :func:`quadawc.design.gains.saturation_designed_gains`), ``[[obstacles]]`` (each with
@@ -50,7 +50,7 @@ OBSTACLE_KINDS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
 WIND_KINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
               "dryden": DrydenTurbulence}
 _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
-              "destination_m", "obstacles", "wind", *_TABLES}
+              "destination_m", "ground_z_m", "obstacles", "wind", *_TABLES}
 
 
 def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any:
@@ -167,7 +167,8 @@ def _scenario(data: dict, prefix: str) -> Scenario:
         parts["wind"] = build_list(data["wind"], WIND_KINDS, "wind", gust_magnitude)
     for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),
                             ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
-                            ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float])):
+                            ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float]),
+                            ("ground_z_m", float)):
         if key in data:
             parts[key] = annotated(key, data[key], annotation, error=ConfigError)
     if "case" in data:

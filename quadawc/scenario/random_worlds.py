@@ -20,14 +20,33 @@ from typing import Sequence
 
 import numpy as np
 
-from quadawc.validate import integer, non_negative
+from quadawc.validate import LIMITS, integer, is_number, non_negative, within
 from quadawc.model.world import Box, Cylinder, encode_world, world_clearance
 
-__all__ = ["WorldError", "forest", "rooms", "GENERATORS", "clearance"]
+__all__ = ["WorldError", "forest", "rooms", "GENERATORS", "clearance", "check_size"]
 
 
 class WorldError(ValueError):
     """A world that cannot be generated (bad parameter, or no free placement found)."""
+
+
+def check_size(parameters: dict, where: str, error: type[Exception] = WorldError) -> None:
+    """Refuse a world of more obstacles, or more draws per obstacle, than :data:`~quadawc.validate.LIMITS` allows.
+
+    ``parameters`` are a generator's keyword arguments; those that are not numbers are left
+    to the generator, which names what it expects. A generator builds its whole world in
+    memory, so this is checked before the first draw.
+    """
+    for key, limit, what in (("count", LIMITS.world_obstacles, "pillars"),
+                             ("clutter", LIMITS.world_obstacles, "clutter boxes"),
+                             ("max_tries", LIMITS.world_tries, "draws per obstacle")):
+        value = parameters.get(key)
+        if is_number(value):
+            within(f"{where}.{key}", value, limit, what, "a smaller world", error=error)
+    rooms = parameters.get("rooms")
+    if isinstance(rooms, (list, tuple)) and len(rooms) == 2 and all(is_number(n) for n in rooms):
+        within(f"{where}.rooms", float(rooms[0]) * float(rooms[1]), LIMITS.world_obstacles, "rooms",
+               "fewer rooms", error=error)
 
 
 def _rng(seed) -> np.random.Generator:
@@ -127,6 +146,7 @@ def forest(
     -------
     tuple of Cylinder
     """
+    check_size({"count": count, "max_tries": max_tries}, "forest")
     start, destination = _point(start_m, "start_m"), _point(destination_m, "destination_m")
     count = integer("count", count, minimum=0, error=WorldError)
     radii = _range(radius_m, "radius_m", positive=True)
@@ -228,6 +248,7 @@ def rooms(
     -------
     tuple of Box
     """
+    check_size({"rooms": rooms, "clutter": clutter, "max_tries": max_tries}, "rooms")
     start, destination = _point(start_m, "start_m"), _point(destination_m, "destination_m")
     try:
         n_x, n_y = rooms

@@ -16,7 +16,7 @@ import numpy as np
 from quadawc.control.awc import DEADZONES as _DEADZONES, LOOPS as _LOOPS, vehicle_box
 from quadawc.control.gains import Gains
 from quadawc.model.sensor import Sensor
-from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, number, positive, vector, within
+from quadawc.validate import LIMITS, boolean, choice, integer, non_negative, number, positive, shown, vector, within
 from quadawc.strategies import STRATEGIES as _STRATEGIES
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
@@ -61,6 +61,8 @@ def paper_case(case) -> PaperCase:
     return PAPER_CASES[case]
 
 WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
+#: The wind models a scenario may hold (:mod:`quadawc.model.wind`).
+WIND_MODELS = (ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence)
 
 
 @dataclass(frozen=True)
@@ -249,10 +251,10 @@ class Scenario:
         object.__setattr__(self, "wind", tuple(self.wind))
         for i, obstacle in enumerate(self.obstacles):
             if not isinstance(obstacle, (Sphere, Box, Cylinder)):
-                raise ValueError(f"obstacles[{i}]: expected a Sphere, Box or Cylinder, got {obstacle!r}")
+                raise ValueError(f"obstacles[{i}]: expected a Sphere, Box or Cylinder, got {shown(obstacle)}")
         for i, model in enumerate(self.wind):
-            if not hasattr(model, "encode"):
-                raise ValueError(f"wind[{i}]: expected a wind model, got {model!r}")
+            if not isinstance(model, WIND_MODELS):  # a string has an encode() too
+                raise ValueError(f"wind[{i}]: expected a wind model, got {shown(model)}")
         boolean("saturation", self.saturation)
         choice("strategy", self.strategy, STRATEGIES)
         choice("awc_deadzone", self.awc_deadzone, AWC_DEADZONES)

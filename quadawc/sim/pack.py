@@ -23,6 +23,7 @@ from quadawc.scenario.scenario import Scenario
 from quadawc.sim.layout import N_COLUMNS
 from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dispatch import family
+from quadawc.validate import INT64_MAX
 
 __all__ = ["SimulationParams", "pack", "log_bytes", "log_rows", "resolve_log", "max_steps", "time_series_rows"]
 
@@ -124,5 +125,7 @@ def resolve_log(scenario: Scenario, log) -> tuple[int, bool]:
     if log == "summary":
         return 1, False
     if isinstance(log, int) and not isinstance(log, bool) and log >= 1:
-        return log, True
+        # Any k above the flight's steps logs the first and the last step alone; the kernel's
+        # counters are 64-bit, so a larger k is the same choice as INT64_MAX.
+        return min(log, INT64_MAX), True
     raise ValueError(f"log: expected 'full', 'summary' or a positive integer k, got {log!r}")

@@ -1,6 +1,7 @@
 """Sweeps: spec parsing, expansion, validation, executors, resume after SIGKILL and Ctrl-C, worlds."""
 
 import math
+import re
 import signal
 import subprocess
 import sys
@@ -404,6 +405,64 @@ def test_a_dask_local_cluster_gives_the_same_rows_as_the_local_executor(tmp_path
                                       pd.read_parquet(tmp_path / "local" / "timeseries" / name), check_exact=True)
 
 
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _wait_for_port(port: int, process: subprocess.Popen, timeout: float = 60.0) -> None:
+    import socket
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert process.poll() is None, "the scheduler ended early"
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+            return
+        except OSError:
+            time.sleep(0.1)
+    raise AssertionError("the scheduler did not listen")
+
+
+def test_a_scheduler_that_dies_midway_ends_the_sweep_in_one_line_and_keeps_the_parts(tmp_path, reference):
+    spec, expected, _ = reference
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", str(port), "--no-dashboard"], **quiet)
+    worker = child = None
+    out = tmp_path / "out"
+    try:
+        _wait_for_port(port, scheduler)
+        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                                   "--no-dashboard"], **quiet)
+        child = subprocess.Popen([sys.executable, "-m", "quadawc.cli", "sweep", str(spec), "--out", str(out),
+                                  "--batch-size", "8", "--dask", address], stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        wait_for_parts(out, child, 2, timeout=300.0)
+        scheduler.kill()
+        _, stderr = child.communicate(timeout=120)  # ends by itself, in about a second
+    finally:
+        for process in (child, worker, scheduler):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait()
+    assert child.returncode == 2, stderr
+    lines = [line for line in stderr.splitlines() if line.startswith("quadawc")]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    kept = read_results(out)
+    assert f"--dask {address}: lost the scheduler midway" in lines[0]
+    assert f"{len(kept)} of {len(expected)} runs are kept: run the same command again to resume" in lines[0]
+    assert 0 < len(kept) < len(expected)
+    frames_equal(kept, expected[expected["run_id"].isin(kept["run_id"])].reset_index(drop=True))
+    run_sweep(spec, out, progress=False)  # resumes on this machine
+    frames_equal(read_results(out), expected)
+
+
 # A campaign of a few seconds in a child process: 3 s flights, small batches, and a pause
 # after each batch so that the interruption lands midway whatever the machine's speed.
 LONG = SHORT.replace("= 2.0,", "= 3.0,") + """
@@ -548,6 +607,18 @@ def test_random_worlds_keep_start_and_destination_free_for_every_seed(generator)
         assert make(start, destination, seed, vehicle_radius_m=radius, margin_m=margin, **options) == obstacles
         if generator == "forest":
             assert len(obstacles) == options["count"] and all(isinstance(o, Cylinder) for o in obstacles)
+
+
+@pytest.mark.parametrize("make, options, message", [
+    (forest, dict(count=10**9), "forest.count: 1e+09 pillars, more than the 1e+05 allowed"),
+    (forest, dict(max_tries=10**9), "forest.max_tries: 1e+09 draws per obstacle, more than the 1e+05 allowed"),
+    (rooms, dict(rooms=(10**4, 10**4)), "rooms.rooms: 1e+08 rooms, more than the 1e+05 allowed"),
+    (rooms, dict(clutter=10**6), "rooms.clutter: 1e+06 clutter boxes, more than the 1e+05 allowed"),
+])
+def test_a_generator_called_directly_refuses_a_world_beyond_the_limits(make, options, message):
+    # Refused before the first draw: a billion pillars would otherwise be built one by one.
+    with pytest.raises(WorldError, match=re.escape(message)):
+        make((0, 0, 2), (6, 0, 2), 0, **options)
 
 
 def test_forest_spacing_rooms_doors_and_errors():

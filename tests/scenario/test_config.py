@@ -44,6 +44,8 @@ def write(tmp_path, text):
         ("destination_m = [5, 0, 0]\n[[obstacles]]\ntype = 'box'\ncenter_m = [5, 0, 0]\nsize_m = [1, 1, 1]\n",
          "destination_m: [5.0, 0.0, 0.0] lies inside obstacle 0 (box)"),
         ("[vehicle\n", "invalid TOML"),
+        ("ground_z_m = 'low'\n", "ground_z_m: expected a number, got a string"),
+        ("start_m = [0, 0, 6]\nground_z_m = 5.0\n", "start_m: z = 6.0 m is not above the ground at ground_z_m = 5.0 m"),
     ],
 )
 def test_bad_files_name_the_file_and_field(tmp_path, text, fragment):
@@ -54,6 +56,12 @@ def test_bad_files_name_the_file_and_field(tmp_path, text, fragment):
     assert message.startswith(str(path))
     assert fragment in message
     assert "\n" not in message
+
+
+def test_ground_plane_from_a_file(tmp_path):
+    """A file's ground_z_m is the Scenario field; without it there is no ground."""
+    assert load_scenario(write(tmp_path, "ground_z_m = 12.5\n")).ground_z_m == 12.5
+    assert load_scenario(write(tmp_path, "name = 'no ground'\n")).ground_z_m is None
 
 
 def test_missing_file(tmp_path):

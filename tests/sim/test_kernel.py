@@ -173,3 +173,13 @@ def test_the_start_must_be_above_the_ground():
         Scenario(start_m=(0, 0, 3.9), destination_m=(1, 0, 2), ground_z_m=4.0)
     with pytest.raises(ValueError, match="ground_z_m: "):
         Scenario(ground_z_m=float("nan"))
+
+
+def test_a_log_step_beyond_the_flight_keeps_the_first_and_last_rows():
+    # A 0.25 s flight at 500 Hz has 125 steps: k = 1000 and k = 10**30 log step 0 and the last.
+    short = paper(1, duration_s=0.25)
+    huge = simulate(short, log=10**30)
+    beyond = simulate(short, log=1000)
+    assert huge.data.shape[0] == beyond.data.shape[0] == 2
+    np.testing.assert_array_equal(huge.data, beyond.data)
+    assert huge.time[0] == 0.0 and huge.time[-1] == pytest.approx(huge.duration_s)
