@@ -1,6 +1,6 @@
 """quadawc: guidance and control of quadrotors whose propellers saturate.
 
-The public API: :class:`Vehicle`, :class:`Scenario` and its parts, :func:`simulate`,
+The public API: :class:`Vehicle` and its :func:`preset` s, :class:`Scenario` and its parts, :func:`simulate`,
 :class:`Result`, :class:`Termination`, and the ready-made :mod:`quadawc.scenarios` (the module :mod:`quadawc.scenario.paper`).
 """
 
@@ -12,6 +12,7 @@ from quadawc.sim.runner import simulate, simulate_batch
 from quadawc.sim.layout import COLUMNS, METRICS, Termination
 from quadawc.sim.result import Result
 from quadawc.model.vehicle import Vehicle
+from quadawc.model.presets import preset
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere
 
@@ -19,6 +20,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Vehicle",
+    "preset",
     "Scenario",
     "Gains",
     "Guidance",

@@ -1,4 +1,5 @@
-"""The command line: ``quadawc paper``, ``run``, ``design``, ``compare``, ``sweep``, ``report``, ``animate``, ``view``.
+"""The command line: ``quadawc paper``, ``run``, ``design``, ``compare``, ``sweep``, ``report``, ``animate``, ``view``,
+``vehicles``.
 
 Every error a user can cause (a missing or invalid file, a bad value, an infeasible
 design) ends the program with one line on standard error and exit status 2.
@@ -232,6 +233,13 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return main_design(vehicle, args.solver, args.json)
 
 
+def _cmd_vehicles(args: argparse.Namespace) -> int:
+    from quadawc.model.presets import format_presets, preset_rows
+
+    print(json.dumps(preset_rows(), indent=2) if args.json else format_presets())
+    return 0
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from quadawc.campaign.execute import SweepInterrupted, run_sweep
     from quadawc.campaign.store import arrival_table
@@ -345,6 +353,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gust-max", type=float, default=20.0, metavar="N", help="largest gust of the sweep (N)")
     p.add_argument("--gust-step", type=float, default=1.0, metavar="N", help="step of the sweep (N)")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("vehicles", help="the vehicle presets: mass, thrust-to-weight, hover speed, margins, sources")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.set_defaults(func=_cmd_vehicles)
 
     _add_campaign_commands(sub)  # quadawc sweep, quadawc report
     from quadawc.plots.commands import add_view_commands

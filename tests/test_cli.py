@@ -224,3 +224,34 @@ def test_an_error_in_the_other_process_reaches_the_caller(tmp_path):
 
     with pytest.raises(OSError, match="cannot write"):
         _run_jobs([], [(_fails, (tmp_path / "x.png",))], workers=2)
+
+
+def test_vehicles_lists_the_presets_with_margins_and_sources(capsys):
+    from quadawc.model.presets import PRESETS
+
+    assert main(["vehicles"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[0].split()[:3] == ["name", "mass", "kg"]
+    crazyflie = next(line for line in lines if line.startswith("crazyflie-2 "))
+    assert crazyflie.split()[1:4] == ["0.03", "1.954", "1788.6"]  # kg, T/W, hover rad/s
+    assert "github.com/spencerfolk/rotorpy/blob/fd0c03966a00be2c938b95ca1b61ccddf575973b" in out
+    assert main(["vehicles", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [row["name"] for row in rows] == list(PRESETS)
+    assert rows[0]["thrust_margin"] == pytest.approx(0.2017, abs=1e-4)  # the paper's 20 %
+
+
+def test_a_sweep_over_vehicle_presets(tmp_path, capsys):
+    """field = "vehicle" takes preset names: each run flies that preset, named in the column vehicle:name."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('base = "paper"\n[set]\nsimulation.duration_s = 0.05\n'
+                    '[[axis]]\nfield = "vehicle"\nvalues = ["paper", "crazyflie-2", "x500"]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--quiet"]) == 0, capsys.readouterr().err
+    frame = pd.read_parquet(tmp_path / "out" / "runs").sort_values("run_id")
+    assert list(frame["vehicle:name"]) == ["paper", "crazyflie-2", "x500"]
+    spec.write_text('base = "paper"\n[[axis]]\nfield = "vehicle"\nvalues = ["paper", "cf2"]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "axis[0] (vehicle).values[1]: unknown vehicle preset 'cf2'; expected one of paper" in err[0]

@@ -3,7 +3,9 @@
 An axis names its field (``field``, or ``fields`` varied together) and either grid values
 (``values``, or ``start``/``stop`` with ``num`` or ``step``) or a ``distribution`` with its
 parameters (drawn per run, or ``samples`` draws used as a grid). Each field must exist in
-the base scenario, or be a parameter of the ``[world]`` generator.
+the base scenario, or be a parameter of the ``[world]`` generator. The field ``vehicle`` takes
+the names of vehicle presets (:data:`quadawc.model.presets.PRESETS`) as grid values, each
+made into its :class:`~quadawc.model.vehicle.Vehicle`, and recorded in ``vehicle:name``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 from quadawc.campaign.distributions import DISTRIBUTIONS, check_distribution, draw, stream
 from quadawc.campaign.paths import check_value, get_field, kind_of, parse_path, plain, relative_value
 from quadawc.campaign.spec import Axis, SweepError, WorldSpec, world_keywords
+from quadawc.model.presets import preset
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, boolean, integer, is_number, number, shown, string
 
@@ -76,6 +79,23 @@ def _grid_values(table: dict, where: str, source: str) -> tuple:
     return _arange(table["start"], table["stop"], table["step"], f"{source}: {where}.step")
 
 
+def _preset_vehicles(fields: list[str], values: tuple, where: str, source: str) -> tuple[tuple, tuple[str, ...]]:
+    """The grid ``values`` with each preset name of the field ``vehicle`` made into its Vehicle, and those names."""
+    if "vehicle" not in fields:
+        return values, ()
+    position = fields.index("vehicle")
+    built, names = [], []
+    for k, value in enumerate(values):
+        items = list(value) if len(fields) > 1 else [value]
+        try:
+            items[position] = preset(items[position], f"{where}.values[{k}]")
+        except ValueError as error:
+            raise SweepError(f"{source}: {error}") from None
+        names.append(value[position] if len(fields) > 1 else value)
+        built.append(tuple(items) if len(fields) > 1 else items[0])
+    return tuple(built), tuple(names)
+
+
 def _check_field(name: str, source: str, where: str, base: Scenario, world: WorldSpec | None,
                  relative: bool) -> None:
     """Refuse a field path that the base scenario (or the ``[world]`` generator) does not have."""
@@ -116,6 +136,9 @@ def _grid_axis(index: int, fields: list[str], label: str, table: dict, where: st
         for v in values:
             if not isinstance(v, tuple) or len(v) != len(fields):
                 raise SweepError.at(source, f"{where}.values", f"each value must list {len(fields)} values, got {v!r}")
+    values, presets = _preset_vehicles(fields, values, where, source)
+    if presets and not names and fields[0] == "vehicle":
+        names = presets  # recorded in the column vehicle:name
     return Axis(index, tuple(fields), label, "grid", values, relative=relative, names=tuple(names))
 
 
@@ -148,6 +171,9 @@ def _random_axis(index: int, fields: list[str], label: str, table: dict, where: 
     for key in ("start", "stop", "num", "step", "names"):
         if key in table:
             raise SweepError.at(source, f"{where}.{key}", "not with a distribution")
+    if "vehicle" in fields:
+        raise SweepError.at(source, f"{where}.distribution", "the field vehicle takes values = [...] of preset names "
+                                                             "(a grid; repeats replicate it), not a distribution")
     distribution = table["distribution"]
     check_distribution(distribution, params, where, source, len(fields))
     for key in params:

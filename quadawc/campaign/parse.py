@@ -1,10 +1,11 @@
 """Sweep specification files (TOML, ``docs/sweep.md``) read into a :class:`~quadawc.campaign.spec.SweepSpec`.
 
 A spec is a base scenario (``base = "paper"`` with ``case`` and ``layout``, a scenario
-file, or a ``[base]`` table), fixed changes to it (``[set]``), axes (``[[axis]]``,
-:mod:`quadawc.campaign.axes`), a ``seed``, a number of ``repeats``, whether random axes draw
-per replicate or per run (``random_per``), an optional random world (``[world]``,
-:mod:`quadawc.scenario.random_worlds`) and the runs that keep a time series (``[timeseries]``).
+file, or a ``[base]`` table), fixed changes to it (``[set]``; ``vehicle = "x500"`` sets a
+preset), axes (``[[axis]]``, :mod:`quadawc.campaign.axes`), a ``seed``, a number of
+``repeats``, whether random axes draw per replicate or per run (``random_per``), an
+optional random world (``[world]``, :mod:`quadawc.scenario.random_worlds`) and the runs
+that keep a time series (``[timeseries]``).
 Every check happens here, before any run is built; each error names the file and the key.
 """
 
@@ -20,6 +21,7 @@ from quadawc.campaign.paths import FieldError, flatten_table, format_path, get_f
 from quadawc.campaign.spec import (SweepError, SweepSpec, TimeSeriesSpec, WorldSpec, campaign_size,
                                    check_world_size, world_keywords)
 from quadawc.scenario.config import ConfigError, load_scenario, read_toml, scenario_from_dict
+from quadawc.model.presets import preset
 from quadawc.scenario.paper import paper
 from quadawc.scenario.scenario import Scenario, paper_case
 from quadawc.scenario.random_worlds import GENERATORS
@@ -87,6 +89,12 @@ def _apply_set(fixed: Any, base: Scenario, source: str) -> Scenario:
             get_field(base, segments, path)
         except ValueError as error:
             raise SweepError.at(source, f"set.{path}", str(error)) from None
+        if segments == ("vehicle",):  # a preset's name
+            try:
+                value = preset(value, "")
+            except ValueError as error:
+                raise SweepError.at(source, f"set.{path}", f"is a table of Vehicle fields or a preset's name: "
+                                                           f"{error}") from None
         changes.append((segments, value))
     _check_overlaps([(p, f"set.{format_path(p)}") for p, _ in changes], source)
     if not changes:

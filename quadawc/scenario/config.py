@@ -4,7 +4,9 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``awc_deadzone``
 (``"box"`` or ``"propeller"``), ``awc_loop`` (``"exact"``, ``"delayed"`` or ``"open"``),
 ``awc_box_limits`` (4 numbers), ``start_m``,
-``destination_m``, ``ground_z_m`` (the ground plane's z in m, k down; no ground when absent), and the tables ``[vehicle]``, ``[gains]``, ``[guidance]``,
+``destination_m``, ``ground_z_m`` (the ground plane's z in m, k down; no ground when absent), ``vehicle`` (a preset's
+name, ``vehicle = "crazyflie-2"``: :data:`quadawc.model.presets.PRESETS`, ``docs/vehicles.md``), and the tables
+``[vehicle]`` (its fields; with ``preset = "..."`` the fields given change that preset's), ``[gains]``, ``[guidance]``,
 ``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
 by the LMIs: :func:`quadawc.design.gains.saturation_designed_gains`), ``[[obstacles]]`` (each with
@@ -28,11 +30,12 @@ from quadawc.scenario.scenario import AWC_DEADZONES, Gains, Guidance, Scenario, 
 from quadawc.validate import annotated, choice, integer, kind, shown
 from quadawc.model.sensor import Sensor
 from quadawc.model.vehicle import Vehicle
+from quadawc.model.presets import PRESETS, preset
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere
 
-__all__ = ["ConfigError", "load_scenario", "load_vehicle", "scenario_from_dict", "read_toml", "read_text", "build_list",
-           "OBSTACLE_KINDS", "WIND_KINDS"]
+__all__ = ["ConfigError", "load_scenario", "load_vehicle", "build_vehicle", "scenario_from_dict", "read_toml",
+           "read_text", "build_list", "OBSTACLE_KINDS", "WIND_KINDS"]
 
 
 #: The largest scenario or sweep file read (bytes).
@@ -53,8 +56,11 @@ _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loo
               "destination_m", "ground_z_m", "obstacles", "wind", *_TABLES}
 
 
-def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any:
-    """Construct dataclass ``cls`` from a TOML table, naming ``where`` in every error."""
+def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = (), base: Any = None) -> Any:
+    """Construct dataclass ``cls`` from a TOML table, naming ``where`` in every error.
+
+    With ``base`` (an instance of ``cls``), the table's keys change that instance's fields.
+    """
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: expected a table, got {kind(table)} {shown(table)}")
     hints = typing.get_type_hints(cls)
@@ -68,10 +74,10 @@ def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = ()) -> Any
         kwargs[key] = annotated(f"{where}.{key}", value, hints[key], error=ConfigError)
     missing = [f.name for f in dataclasses.fields(cls) if f.name not in kwargs and f.name not in skip
                and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
-    if missing:
+    if missing and base is None:
         raise ConfigError(f"{where}: missing key {missing[0]!r} (a {cls.__name__} needs {', '.join(missing)})")
     try:
-        return cls(**kwargs)
+        return cls(**kwargs) if base is None else dataclasses.replace(base, **kwargs)
     except ConfigError:
         raise
     except (ValueError, TypeError) as error:
@@ -121,6 +127,39 @@ def build_list(items: Any, kinds: dict[str, type], where: str,
     return tuple(built)
 
 
+def build_vehicle(value: Any, where: str = "vehicle") -> Vehicle:
+    """The :class:`Vehicle` that a scenario file's ``vehicle`` gives.
+
+    ``vehicle = "crazyflie-2"`` is a preset of :data:`quadawc.model.presets.PRESETS`; a
+    ``[vehicle]`` table gives :class:`Vehicle` fields, over the paper's vehicle, or over the
+    preset that its key ``preset`` names.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where`` and the key at fault; an unknown preset's message lists the known ones.
+    """
+    if isinstance(value, str):
+        try:
+            return preset(value, where)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: expected a table of Vehicle fields or a preset's name "
+                          f"({', '.join(map(repr, PRESETS))}), got {kind(value)} {shown(value)}")
+    names = ["preset", *(f.name for f in dataclasses.fields(Vehicle))]
+    for key in value:
+        if key not in names:
+            raise ConfigError(f"{where}: unknown key {key!r}; expected one of {', '.join(names)}")
+    base = None
+    if "preset" in value:
+        try:
+            base = preset(value["preset"], f"{where}.preset")
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+    return _build(Vehicle, value, where, skip=("preset",), base=base)
+
+
 def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data``; errors name ``source`` and the field."""
     prefix = f"{source}: "
@@ -137,7 +176,9 @@ def _scenario(data: dict, prefix: str) -> Scenario:
             raise ConfigError(f"{prefix}unknown key {key!r}; expected one of {', '.join(sorted(_TOP_LEVEL))}")
     parts: dict[str, Any] = {}
     for key, cls in _TABLES.items():
-        if key in data and not (key == "gains" and data[key] == "design"):
+        if key == "vehicle" and key in data:
+            parts[key] = build_vehicle(data[key])
+        elif key in data and not (key == "gains" and data[key] == "design"):
             parts[key] = _build(cls, data[key], key)
     vehicle = parts.get("vehicle", Vehicle())
     if data.get("gains") == "design":
@@ -252,6 +293,6 @@ def load_vehicle(path: str | Path) -> Vehicle:
     if "vehicle" not in data:
         raise ConfigError(f"{path}: no [vehicle] table")
     try:
-        return _build(Vehicle, data["vehicle"], "vehicle")
+        return build_vehicle(data["vehicle"])
     except ConfigError as error:
         raise ConfigError(f"{path}: {error}") from None

@@ -107,3 +107,40 @@ def test_turbulence_and_one_minus_cosine_from_a_file(tmp_path):
     assert gust.magnitude_n == pytest.approx(7.5e-6 * 630**2)
     with pytest.raises(ConfigError, match=r"wind\[0\]\.seed"):
         load_scenario(write(tmp_path, "[[wind]]\ntype = 'dryden'\nwind_speed_20ft_m_s = 5.0\nseed = 1.5\n"))
+
+
+def test_a_vehicle_preset_by_name_and_with_changed_fields(tmp_path):
+    """vehicle = "name" is the preset; a [vehicle] table with preset = "name" changes the fields it gives."""
+    import dataclasses
+
+    from quadawc.model.presets import preset
+
+    assert load_scenario(write(tmp_path, 'vehicle = "crazyflie-2"\n')).vehicle == preset("crazyflie-2")
+    paper_vehicle = load_scenario(write(tmp_path, 'vehicle = "paper"\n'))
+    assert paper_vehicle == load_scenario(write(tmp_path, 'name = "scenario"\n'))
+    changed = load_scenario(write(tmp_path, '[vehicle]\npreset = "x500"\nmass_kg = 2.5\nradius_m = 0.3\n')).vehicle
+    assert changed == dataclasses.replace(preset("x500"), mass_kg=2.5, radius_m=0.3)
+    # A gust given in propeller thrusts is the preset's propeller thrust.
+    gust = load_scenario(write(tmp_path, 'vehicle = "crazyflie-2"\n[[wind]]\ntype = "rectangular_gust"\n'
+                                         'magnitude_propeller_thrusts = 0.5\nstart_s = 1.0\nend_s = 2.0\n')).wind[0]
+    assert gust.magnitude_n == pytest.approx(0.5 * 2.3e-08 * 2500**2)
+    from quadawc.scenario.config import load_vehicle
+
+    assert load_vehicle(write(tmp_path, 'vehicle = "hummingbird"\n')) == preset("hummingbird")
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ('vehicle = "crazyflie"\n', "vehicle: unknown vehicle preset 'crazyflie'; expected one of paper, crazyflie-2, "
+                                "hummingbird, x500"),
+    ('[vehicle]\npreset = "nope"\nmass_kg = 1.0\n', "vehicle.preset: unknown vehicle preset 'nope'; expected one of "
+                                                     "paper, crazyflie-2"),
+    ('[vehicle]\npreset = 3\n', "vehicle.preset: unknown vehicle preset 3"),
+    ('[vehicle]\npreset = "x500"\nmass = 1.0\n', "vehicle: unknown key 'mass'; expected one of preset, mass_kg"),
+    ('[vehicle]\npreset = "x500"\nmass_kg = -1.0\n', "vehicle.mass_kg: must be a positive number, got -1.0"),
+])
+def test_a_bad_vehicle_preset_is_one_line_naming_the_field(tmp_path, text, fragment):
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as error:
+        load_scenario(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: ") and fragment in message and "\n" not in message, message
