@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 
 from quadawc._jit import inline_jit
+from quadawc.model.saturation import saturate
 
 __all__ = [
     "FLT_EPSILON",
@@ -74,14 +75,9 @@ def px4_max(a, b):
     return a if a > b else b
 
 
-@inline_jit
-def px4_constrain(value, lower, upper):
-    """``math::constrain``: ``(v < lo) ? lo : ((v > hi) ? hi : v)`` (a NaN value stays NaN)."""
-    if value < lower:
-        return lower
-    if value > upper:
-        return upper
-    return value
+#: ``math::constrain``: ``(v < lo) ? lo : ((v > hi) ? hi : v)`` (a NaN value stays NaN), which is
+#: the saturation function of eq. (1) as quadawc writes it.
+px4_constrain = saturate
 
 
 @inline_jit
