@@ -1,7 +1,9 @@
 """quadawc: guidance and control of quadrotors whose propellers saturate.
 
-The public API: :class:`Vehicle` and its :func:`preset` s, :class:`Scenario` and its parts, :func:`simulate`,
-:class:`Result`, :class:`Termination`, and the ready-made :mod:`quadawc.scenarios` (the module :mod:`quadawc.scenario.paper`).
+The public API: :class:`Vehicle` and its :func:`preset` s, :class:`Scenario` and its parts,
+:func:`simulate` and :func:`simulate_batch`, :class:`Flight` (a flight step by step),
+:class:`Result`, :class:`Termination`, and the ready-made :mod:`quadawc.scenarios` (the
+module :mod:`quadawc.scenario.paper`).
 """
 
 from quadawc.model import dynamics
@@ -9,6 +11,7 @@ from quadawc.scenario import paper as scenarios
 from quadawc.scenario.scenario import Gains, Guidance, Scenario, Simulation
 from quadawc.model.sensor import Sensor
 from quadawc.sim.runner import simulate, simulate_batch
+from quadawc.sim.stepper import Flight
 from quadawc.sim.layout import COLUMNS, METRICS, Termination
 from quadawc.sim.result import Result
 from quadawc.model.vehicle import Vehicle
@@ -35,6 +38,7 @@ __all__ = [
     "DrydenTurbulence",
     "simulate",
     "simulate_batch",
+    "Flight",
     "METRICS",
     "Result",
     "Termination",

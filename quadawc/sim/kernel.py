@@ -43,7 +43,9 @@ from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, lag
                                 reference, sense, terminate)
 from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, observe, reachable
 
-__all__ = ["run_kernel", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK"]
+__all__ = ["run_kernel", "fly_steps", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK",
+           "CARRY_INTEGERS", "CARRY_FLOATS", "C_POINTS", "C_INSIDE", "C_ROWS", "C_STEP", "C_REGION", "C_TERMINATION",
+           "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE"]
 
 #: Control steps whose wind forces the kernel tabulates at once (:func:`quadawc.model.wind.tabulate_wind`).
 WIND_BLOCK = 256
@@ -135,6 +137,16 @@ def finish_metrics(metrics, termination, time, path_length, distance, rows, cont
     metrics[M_ROWS] = rows
 
 
+#: What the loop carries from one call of :func:`fly_steps` to the next, besides the workspace:
+#: integers (the points sensed and those inside the guidance's ellipsoid, the log rows written,
+#: the step, the static AWC's region, the termination) ...
+C_POINTS, C_INSIDE, C_ROWS, C_STEP, C_REGION, C_TERMINATION = 0, 1, 2, 3, 4, 8
+CARRY_INTEGERS = 9
+#: ... and floats (the path length, the strategy's own state x_aw, the time and the distance of the last step).
+F_PATH, F_X_AW, F_TIME, F_DISTANCE = 0, 1, 5, 6
+CARRY_FLOATS = 7
+
+
 @jit
 def run_kernel(initial_state, destination, vehicle, gains, guidance, directions, world, wind_table, wind_series,
                settings, strategy, log, metrics):
@@ -175,11 +187,43 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     path_length : float
         Length of the flown path (m), summed over control steps.
     """
+    workspace = new_workspace(initial_state, directions.shape[1], settings.substeps, settings.seed, vehicle)
+    integers = np.zeros(CARRY_INTEGERS, dtype=np.int64)
+    integers[C_TERMINATION] = RUNNING
+    floats = np.zeros(CARRY_FLOATS)
+    start_metrics(metrics)
+    termination = fly_steps(workspace, integers, floats, np.int64(settings.max_steps + 1), destination, vehicle,
+                            gains, guidance, directions, world, wind_table, wind_series, settings, strategy, log,
+                            metrics)
+    finish_metrics(metrics, termination, floats[F_TIME], floats[F_PATH], floats[F_DISTANCE], integers[C_ROWS],
+                   settings.control_step)
+    return termination, integers[C_ROWS], floats[F_TIME], floats[F_PATH]
+
+
+@jit
+def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gains, guidance, directions, world,
+              wind_table, wind_series, settings, strategy, log, metrics):
+    """Fly control steps from the one ``integers`` holds until a termination or ``stop_step``.
+
+    The loop of :func:`run_kernel`, resumable: what it carries from step to step is in the
+    ``workspace`` (:class:`Workspace`) and in ``integers`` and ``floats`` (:data:`C_POINTS` ...,
+    :data:`F_PATH` ...), read at the start and written back at the end, so that flying
+    steps 0 to n in one call or in several gives the same flight bit for bit
+    (:class:`quadawc.sim.stepper.Flight`). ``metrics`` holds the running extremes
+    (:func:`start_metrics` before the first call, :func:`finish_metrics` after the last).
+    The other arguments are :func:`run_kernel`'s; between two calls the destination, the
+    gains and the wind tables may change.
+
+    Returns
+    -------
+    termination : int
+        A :class:`~quadawc.sim.layout.Termination` value, or ``RUNNING`` at ``stop_step``.
+    """
     h = settings.control_step
     substep = h / settings.substeps
     (state, position, rotation, q_matrix, points, scan_body, scan_work, rng, velocities, filter_state, filter_scratch,
      desired, derivative_memory, torques, nominal, parts, wrenches, squared, motor_speeds, target_speeds, wind,
-     work, wind_block) = new_workspace(initial_state, directions.shape[1], settings.substeps, settings.seed, vehicle)
+     work, wind_block) = workspace
     # Rows named once, before the loop (see the module's docstring).
     repulsive, attractive, commanded_velocity = velocities[0], velocities[1], velocities[2]
     gamma_d, gamma_d_dot, omega_d, omega_d_dot = desired[0], desired[1], desired[2], desired[3]
@@ -188,14 +232,15 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     commanded, delivered, awc = wrenches[0], wrenches[1], wrenches[2]
     nominal_squared, squared_cmd, squared_now = squared[0], squared[1], squared[2]
     motors = settings.saturation and has_motor_dynamics(vehicle)
-    start_metrics(metrics)
     logging = log.shape[0] > 0
-    # np.int64(0), not 0: a literal 0 would compile the callees that take these twice.
-    n_points, n_inside, rows, step = np.int64(0), np.int64(0), np.int64(0), np.int64(0)
-    region = (np.int64(0), np.int64(0), np.int64(0), np.int64(0))  # the static AWC's, kept between steps
-    x_aw = (0.0, 0.0, 0.0, 0.0)  # the strategy's own state (the dynamic AWC's x_aw)
-    path_length = 0.0
-    while True:
+    n_points, n_inside, rows, step = integers[C_POINTS], integers[C_INSIDE], integers[C_ROWS], integers[C_STEP]
+    region = (integers[C_REGION], integers[C_REGION + 1], integers[C_REGION + 2], integers[C_REGION + 3])
+    x_aw = (floats[F_X_AW], floats[F_X_AW + 1], floats[F_X_AW + 2], floats[F_X_AW + 3])
+    termination = integers[C_TERMINATION]
+    path_length, time, distance = floats[F_PATH], floats[F_TIME], floats[F_DISTANCE]
+    if step % WIND_BLOCK != 0 and termination == RUNNING:  # resumed inside a block: tabulated again, from its table
+        tabulate_wind(step - step % WIND_BLOCK, h, settings.substeps, wind_table, wind_series, wind_block)
+    while termination == RUNNING and step < stop_step:
         time = step * h
         gap = clearance(state, world, settings.ground_z, vehicle.radius)
         trig = pose(state, rotation, q_matrix)
@@ -248,5 +293,10 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
         for i in range(3):
             position[i] = state[i]
         step += 1
-    finish_metrics(metrics, termination, time, path_length, distance, rows, h)
-    return termination, rows, time, path_length
+    integers[C_POINTS], integers[C_INSIDE], integers[C_ROWS], integers[C_STEP] = n_points, n_inside, rows, step
+    for i in range(4):
+        integers[C_REGION + i] = region[i]
+        floats[F_X_AW + i] = x_aw[i]
+    integers[C_TERMINATION] = termination
+    floats[F_PATH], floats[F_TIME], floats[F_DISTANCE] = path_length, time, distance
+    return termination

@@ -25,7 +25,8 @@ from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dispatch import family
 from quadawc.validate import INT64_MAX
 
-__all__ = ["SimulationParams", "pack", "log_bytes", "log_rows", "resolve_log", "max_steps", "time_series_rows"]
+__all__ = ["SimulationParams", "pack", "control_params", "log_bytes", "log_rows", "resolve_log", "max_steps",
+           "time_series_rows"]
 
 
 class SimulationParams(NamedTuple):
@@ -65,6 +66,21 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
     )
 
 
+def control_params(scenario: Scenario) -> ControlParams:
+    """The controller's and the AWC's gains of ``scenario`` as the kernel takes them, with the AWC's
+    gain vector and its loop gain G computed once."""
+    k = scenario.gains
+    awc_gains = np.array([k.k_A, *np.asarray(k.k_a, dtype=float)])
+    loop_gain = loop_matrix(awc_gains, np.empty((4, 4)))
+    return ControlParams(
+        np.array(k.k_omega), np.array(k.k_a), k.k_w, k.k_A, np.array(k.k_gamma), k.k_u, k.k_v,
+        differentiator_gain(k.derivative_time_constant_s, scenario.simulation.control_step_s),
+        np.array(k.dynamic_awc_rates), DEADZONES[scenario.awc_deadzone], LOOPS[scenario.awc_loop],
+        *scenario.awc_box(), scenario.awc_box_limits is not None, tuple(float(g) for g in awc_gains),
+        tuple(tuple(float(g) for g in row) for row in loop_gain),
+    )
+
+
 def pack(scenario: Scenario, log_every: int | None = None):
     """The compiled kernel's arguments for ``scenario`` (without the log and metrics arrays).
 
@@ -79,16 +95,7 @@ def pack(scenario: Scenario, log_every: int | None = None):
         # Writable copies: one kernel type for single and batch runs.
         g.max_potential_m_s, transition.copy(), input_gain.copy(),
     )
-    k = scenario.gains
-    awc_gains = np.array([k.k_A, *np.asarray(k.k_a, dtype=float)])
-    loop_gain = loop_matrix(awc_gains, np.empty((4, 4)))
-    gains = ControlParams(
-        np.array(k.k_omega), np.array(k.k_a), k.k_w, k.k_A, np.array(k.k_gamma), k.k_u, k.k_v,
-        differentiator_gain(k.derivative_time_constant_s, h), np.array(k.dynamic_awc_rates),
-        DEADZONES[scenario.awc_deadzone], LOOPS[scenario.awc_loop], *scenario.awc_box(),
-        scenario.awc_box_limits is not None, tuple(float(g) for g in awc_gains),
-        tuple(tuple(float(g) for g in row) for row in loop_gain),
-    )
+    gains = control_params(scenario)
     initial = np.zeros(STATE_SIZE)
     initial[0:3] = scenario.start_m
     return (
