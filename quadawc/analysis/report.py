@@ -5,8 +5,8 @@
 * ``summary.md`` and ``summary.json``: per strategy, the runs, the arrival rate with its
   95 % Wilson interval, the terminations, and the distributions (median, 10th and 90th
   percentiles) of path length and time to destination of the runs that arrived, of
-  the time saturated and of the largest tilt; the arrival rate against gust magnitude;
-  the arrival rate over the heat map's two axes;
+  the time saturated and of the largest tilt; the arrival rate against gust magnitude,
+  and against each other swept axis; the arrival rate over the heat map's two axes;
 * ``arrival_vs_gust.png``: arrival rate against gust magnitude, one line per strategy,
   with 95 % Wilson intervals;
 * ``path_length.png``: path lengths of the runs that arrived, per strategy;
@@ -389,6 +389,25 @@ def _gust_table(gust: _GustCurves) -> dict:
     return {"column": gust.column, "binned": gust.binned, "by_strategy": by_strategy}
 
 
+def _arrival_by_level(sweep: _Sweep, column: str) -> dict:
+    """As :func:`_gust_table`, against the levels of another swept ``column`` (names, numbers or their bins)."""
+    frame = sweep.frame
+    levels, binned = _levels(frame[column])
+    grouped = frame.assign(_level=levels.astype(object).map(_fmt)).groupby(["strategy", "_level"])["reached"]
+    by_strategy: dict[str, dict] = {}
+    for (strategy, level), reached in grouped:
+        low, high = wilson_interval(int(reached.sum()), len(reached))
+        by_strategy.setdefault(strategy, {})[level] = {"arrival_rate": float(reached.mean()), "runs": int(len(reached)),
+                                                       "ci95": [low, high]}
+    return {"column": column, "binned": binned, "by_strategy": by_strategy}
+
+
+def _other_axes(sweep: _Sweep, gust: _GustCurves) -> dict[str, dict]:
+    """:func:`_arrival_by_level` of each swept column other than the strategy's and the gust's."""
+    return {column: _arrival_by_level(sweep, column) for column, _ in sweep.axes
+            if column not in ("strategy", "strategy:name", gust.column)}
+
+
 def _plot_arrival_vs_gust(sweep: _Sweep, gust: _GustCurves, path: Path) -> Path:
     """``arrival_vs_gust.png``: a line per strategy, with its 95 % Wilson intervals as error bars."""
     from matplotlib.ticker import PercentFormatter
@@ -516,6 +535,7 @@ def _summary(sweep: _Sweep, per_strategy: dict[str, dict], gust: _GustCurves, he
         "axes": [c for c, _ in sweep.axes],
         "strategies": per_strategy,
         "arrival_vs_gust": _gust_table(gust),
+        "arrival_by_axis": _other_axes(sweep, gust),
         "heatmap": _heatmap_table(heat) if heat is not None else None,
         "figures": [p.name for p in figures],
     }
@@ -543,10 +563,18 @@ def _strategy_lines(per_strategy: dict[str, dict]) -> list[str]:
     return _markdown_table("strategy", _STRATEGY_COLUMNS, rows)
 
 
+def _level_order(level: str) -> tuple:
+    """Levels as tables list them: numbers in their order, then names in theirs."""
+    try:
+        return (0, float(level), "")
+    except ValueError:
+        return (1, 0.0, level)
+
+
 def _gust_lines(table: dict, strategies: list[str], axes: list[tuple[str, str]]) -> list[str]:
     """The section of the arrival rate against gust magnitude: a row per level, a column per strategy."""
     by_strategy = table["by_strategy"]
-    levels = sorted({v for rates in by_strategy.values() for v in rates}, key=float)
+    levels = sorted({v for rates in by_strategy.values() for v in rates}, key=_level_order)
     rows = [(level, [_pct(by_strategy.get(s, {}).get(level, {}).get("arrival_rate")) for s in strategies])
             for level in levels]
     return [f"## Arrival rate against {_axis_label(table['column'], axes, table['binned'])}", "",
@@ -571,6 +599,8 @@ def _markdown(summary: dict, axes: list[tuple[str, str]]) -> str:
     lines += [f"{runs} runs" + (f" of {total}" if total and total != runs else "") + ".", ""]
     lines += _strategy_lines(summary["strategies"])
     lines += ["", *_gust_lines(summary["arrival_vs_gust"], list(summary["strategies"]), axes)]
+    for table in summary["arrival_by_axis"].values():
+        lines += ["", *_gust_lines(table, list(summary["strategies"]), axes)]
     if summary["heatmap"] is not None:
         lines += ["", *_heatmap_lines(summary["heatmap"], axes)]
     lines += ["", "## Figures", ""] + [f"![{Path(figure).stem}]({figure})" for figure in summary["figures"]]

@@ -130,3 +130,31 @@ def test_a_named_strategy_axis_is_what_the_report_compares(tmp_path):
         runs = frame[frame["strategy:name"] == name]
         assert summary["strategies"][name]["runs"] == len(runs) == 1
         assert summary["strategies"][name]["terminations"] == runs["termination"].value_counts().to_dict()
+
+
+def test_every_other_swept_axis_gets_its_arrival_table(tmp_path):
+    # Two presets x two strategies, half a second each (no run arrives): the table's runs and
+    # rates per preset and strategy are those of the results' rows.
+    spec = tmp_path / "vehicles.toml"
+    spec.write_text(textwrap.dedent("""
+        base = "paper"
+        set = { "simulation.duration_s" = 0.5 }
+        [[axis]]
+        field = "vehicle"
+        values = ["paper", "crazyflie-2"]
+        [[axis]]
+        field = "strategy"
+        values = ["clip", "paper-static"]
+    """))
+    out = tmp_path / "out"
+    run_sweep(load_spec(spec), out, progress=False)
+    written = report(out)
+    table = written["summary"]["arrival_by_axis"]["vehicle:name"]
+    frame = read_results(out)
+    for strategy in ("clip", "paper-static"):
+        for name in ("paper", "crazyflie-2"):
+            runs = frame[(frame["strategy"] == strategy) & (frame["vehicle:name"] == name)]
+            assert table["by_strategy"][strategy][name]["runs"] == len(runs) == 1
+            assert table["by_strategy"][strategy][name]["arrival_rate"] == float(runs["reached"].mean())
+    assert "## Arrival rate against vehicle" in written["summary_markdown"]
+    assert "| crazyflie-2 | 0.0 % | 0.0 % |" in written["summary_markdown"]
