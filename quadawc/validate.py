@@ -100,7 +100,7 @@ def annotated(name: str, value: Any, annotation: Any, *, error: type[Exception] 
         valid = {float: is_number(value), int: isinstance(value, int) and not isinstance(value, bool),
                  bool: isinstance(value, bool), str: isinstance(value, str)}[annotation]
         if not valid:
-            raise error(f"{name}: expected {expected}, got {kind(value)} {shown(value)}")
+            raise error(f"{name}: expected {expected}, got {kind(value)} {shown(value)}{_beyond(value)}")
         return float(value) if annotation is float else value
     if origin is tuple:
         items = typing.get_args(annotation)
@@ -117,13 +117,28 @@ def annotated(name: str, value: Any, annotation: Any, *, error: type[Exception] 
         if isinstance(value, (list, tuple)) and all(
                 isinstance(r, (list, tuple)) and all(is_number(v) for v in r) for r in value):
             return tuple(tuple(float(v) for v in r) for r in value)
-        raise error(f"{name}: expected a number, 3 numbers or a 3x3 array, got {shown(value)}")
+        raise error(f"{name}: expected a number, 3 numbers or a 3x3 array of numbers, got {shown(value)}")
     raise error(f"{name}: unsupported field type {annotation!r}")  # pragma: no cover
 
 
 def is_number(value) -> bool:
-    """Whether ``value`` is a number: a Python or NumPy int or float, not a bool (finite or not)."""
+    """Whether ``value`` is a number: a Python or NumPy int or float, not a bool (finite or not).
+
+    An integer beyond a float's range (|n| >= 2**1024, which TOML allows) is not: no float holds it.
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= _FLOAT_LIMIT:
+        return False
     return isinstance(value, _NUMBER_TYPES) and not isinstance(value, (bool, np.bool_))
+
+
+#: The first integer no float holds.
+_FLOAT_LIMIT = 2**1024
+
+
+def _beyond(value) -> str:
+    """" (too large for a float)" for an integer no float holds, else ""."""
+    huge = isinstance(value, int) and not isinstance(value, bool) and abs(value) >= _FLOAT_LIMIT
+    return " (too large for a float)" if huge else ""
 
 
 def number(name: str, value, *, minimum: float | None = None, strict: bool = False, finite: bool = True,
@@ -131,7 +146,7 @@ def number(name: str, value, *, minimum: float | None = None, strict: bool = Fal
     """``value`` as a float: a number (not a bool), finite unless ``finite`` is False, and at least
     ``minimum`` (greater than it with ``strict``)."""
     if not is_number(value):
-        raise error(f"{name}: expected a number, got {shown(value)}")
+        raise error(f"{name}: expected a number, got {shown(value)}{_beyond(value)}")
     value = float(value)
     if math.isnan(value):
         raise error(f"{name}: expected a number, got nan")
@@ -144,7 +159,10 @@ def number(name: str, value, *, minimum: float | None = None, strict: bool = Fal
 
 def numbers(name: str, value, *, error: type[Exception] = ValueError) -> np.ndarray:
     """A finite number or a non-empty (nested) array of them, as a float array of the same shape."""
-    array = np.asarray(value, dtype=object)
+    try:
+        array = np.asarray(value, dtype=object)
+    except ValueError:  # ragged
+        raise error(f"{name}: expected a number or an array of numbers, got {shown(value)}") from None
     flat = array.ravel().tolist() if array.ndim else [value]
     if not flat or not all(is_number(v) and math.isfinite(v) for v in flat):
         raise error(f"{name}: expected a number or an array of numbers, got {shown(value)}")
@@ -154,14 +172,14 @@ def numbers(name: str, value, *, error: type[Exception] = ValueError) -> np.ndar
 def positive(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number > 0, as a float."""
     if not is_number(value) or not math.isfinite(value) or not value > 0:
-        raise error(f"{name}: must be a positive number, got {shown(value)}")
+        raise error(f"{name}: must be a positive number, got {shown(value)}{_beyond(value)}")
     return float(value)
 
 
 def non_negative(name: str, value, *, error: type[Exception] = ValueError) -> float:
     """A finite number >= 0, as a float."""
     if not is_number(value) or not math.isfinite(value) or not value >= 0:
-        raise error(f"{name}: must be a number >= 0, got {shown(value)}")
+        raise error(f"{name}: must be a number >= 0, got {shown(value)}{_beyond(value)}")
     return float(value)
 
 
@@ -223,10 +241,8 @@ def choice(name: str, value, options: Iterable[str], *, error: type[Exception] =
 
 def matrix3(name: str, value) -> tuple[tuple[float, float, float], ...]:
     """A 3x3 gain from a scalar (times I), 3 diagonal entries, or a 3x3 nested sequence."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {shown(value)}")
-    try:
-        array = np.asarray(value, dtype=float)
+    try:  # numbers only: NumPy would read the string "1" as 1.0
+        array = numbers(name, value)
     except (TypeError, ValueError):
         raise ValueError(f"{name}: expected a number, 3 numbers or a 3x3 matrix, got {shown(value)}") from None
     if array.ndim == 0:

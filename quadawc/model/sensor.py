@@ -78,10 +78,14 @@ class Sensor:
 
 
 def _grid_count(fov: float, resolution: float, wraps: bool) -> float:
-    """Rays of one angle's grid (a float: a hostile resolution may ask for more than an int64 holds)."""
+    """Rays of one angle's grid (a float: a hostile resolution may ask for more than an int64 holds,
+    or more than a float: inf, for a subnormal resolution)."""
+    ratio = fov / resolution
+    if not math.isfinite(ratio):
+        return math.inf
     if wraps:  # all round: no ray twice at +-180 deg
-        return max(1.0, float(round(fov / resolution)))
-    return math.floor(fov / resolution + 1e-9) + 1.0
+        return max(1.0, float(round(ratio)))
+    return math.floor(ratio + 1e-9) + 1.0
 
 
 def _grid(fov: float, resolution: float, wraps: bool) -> np.ndarray:

@@ -392,6 +392,13 @@ class DrydenTurbulence:
         object.__setattr__(self, "seed", integer("seed", self.seed, minimum=0))
         object.__setattr__(self, "sample_rate_hz",
                            number("sample_rate_hz", self.sample_rate_hz, minimum=0.0, strict=True))
+        # The shaping filters relax at V / L per second; far faster than the samples, their
+        # discretisation overflows (exp, and the rate cubed) and they are white noise anyway.
+        relaxations = self.airspeed_m_s / min(self.length_scales_m) / self.sample_rate_hz
+        if not relaxations <= 1e6:
+            raise ValueError(f"altitude_m: the scale length {min(self.length_scales_m):.3g} m at airspeed_m_s "
+                             f"{self.airspeed_m_s:g} relaxes {relaxations:.3g} times a sample, more than the 1e+06 "
+                             "allowed; a higher altitude_m or a lower airspeed_m_s")
 
     @property
     def length_scales_m(self) -> tuple[float, float, float]:

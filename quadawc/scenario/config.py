@@ -21,6 +21,7 @@ the file and the field.
 from __future__ import annotations
 
 import dataclasses
+import os
 import tomllib
 import typing
 from pathlib import Path
@@ -171,6 +172,8 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
 
 
 def _scenario(data: dict, prefix: str) -> Scenario:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{prefix}expected a table of scenario keys, got {kind(data)} {shown(data)}")
     for key in data:
         if key not in _TOP_LEVEL:
             raise ConfigError(f"{prefix}unknown key {key!r}; expected one of {', '.join(sorted(_TOP_LEVEL))}")
@@ -236,6 +239,8 @@ def read_text(path: str | Path, error: type[ValueError] = ConfigError, what: str
     A device or a FIFO (``/dev/zero``) is refused before it is opened, a larger file after
     ``limit + 1`` bytes: neither is ever read whole.
     """
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip() or "\0" in str(path):
+        raise error(f"expected the name of {what}, got {shown(path)}")
     path = Path(path)
     try:
         if path.exists() and not path.is_dir() and not path.is_file():

@@ -20,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from quadawc.validate import LIMITS, integer, is_number, non_negative, within
+from quadawc.validate import LIMITS, integer, is_number, non_negative, shown, within
 from quadawc.model.world import Box, Cylinder, encode_world, world_clearance
 
 __all__ = ["WorldError", "forest", "rooms", "GENERATORS", "clearance", "check_size"]
@@ -52,7 +52,11 @@ def check_size(parameters: dict, where: str, error: type[Exception] = WorldError
 def _rng(seed) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
-    return np.random.default_rng(seed)
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise WorldError(f"seed: expected an integer >= 0, a sequence of them or a numpy Generator, "
+                         f"got {shown(seed)}") from None
 
 
 def _point(value, name: str) -> tuple[float, float, float]:
@@ -69,6 +73,8 @@ def _range(value, name: str, *, positive: bool = False) -> tuple[float, float]:
         raise WorldError(f"{name}: expected [low, high], got {value!r}") from None
     if not (math.isfinite(low) and math.isfinite(high)) or low > high:
         raise WorldError(f"{name}: expected finite low <= high, got {[low, high]}")
+    if not math.isfinite(high - low):
+        raise WorldError(f"{name}: spans more than a float holds ({low:g} to {high:g})")
     if positive and low <= 0:
         raise WorldError(f"{name}: must be positive, got {[low, high]}")
     return low, high
@@ -83,7 +89,12 @@ def _default_area(start, destination, area_m, padding_m):
         return _range(x_range, "area_m[0]"), _range(y_range, "area_m[1]")
     padding = non_negative("padding_m", padding_m, error=WorldError)
     xs, ys = (start[0], destination[0]), (start[1], destination[1])
-    return (min(xs) - padding, max(xs) + padding), (min(ys) - padding, max(ys) + padding)
+    area = (min(xs) - padding, max(xs) + padding), (min(ys) - padding, max(ys) + padding)
+    for (low, high), axis in zip(area, "xy"):
+        if not math.isfinite(high - low):
+            raise WorldError(f"padding_m: the area spans more than a float holds along {axis} "
+                             f"({low:g} to {high:g} m); a smaller padding_m or closer start_m and destination_m")
+    return area
 
 
 def _default_z(start, destination, z_range_m):
@@ -286,6 +297,10 @@ def rooms(
         for i in range(n_x):
             walls.append((1, float(ys[k]), (float(xs[i]), float(xs[i + 1]))))
 
+    longest = max((span[1] - span[0] for _, _, span in walls), default=0.0)
+    if walls and door >= longest:  # each wall all door: a world of rooms without a wall
+        raise WorldError(f"door_width_m: doors of {door:g} m are as wide as the longest wall ({longest:g} m): no "
+                         "wall would be left; a smaller door_width_m, fewer rooms or a larger area_m")
     boxes: list[Box] = []
     for axis, position, span in walls:
         free_length = max(span[1] - span[0] - door, 0.0)

@@ -56,8 +56,8 @@ PAPER_CASES = {
 
 def paper_case(case) -> PaperCase:
     """The :class:`PaperCase` numbered ``case``; a ValueError names what was given otherwise."""
-    if isinstance(case, bool) or case not in PAPER_CASES:
-        raise ValueError(f"case: expected 1, 2 or 3, got {case!r}")
+    if isinstance(case, bool) or not isinstance(case, (int, np.integer)) or case not in PAPER_CASES:
+        raise ValueError(f"case: expected 1, 2 or 3, got {shown(case)}")
     return PAPER_CASES[case]
 
 WindModel = Union[ConstantWind, RectangularGust, OneMinusCosineGust, DrydenTurbulence]
@@ -235,6 +235,10 @@ class Scenario:
     simulation: Simulation = field(default_factory=Simulation)
 
     def __post_init__(self) -> None:
+        for part, cls in (("vehicle", Vehicle), ("gains", Gains), ("guidance", Guidance), ("sensor", Sensor),
+                          ("simulation", Simulation)):
+            if not isinstance(getattr(self, part), cls):
+                raise ValueError(f"{part}: expected a {cls.__name__}, got {shown(getattr(self, part))}")
         if not isinstance(self.name, str) or not 0 < len(self.name) <= 200 or not self.name.isprintable():
             raise ValueError(f"name: expected 1 to 200 printable characters, got {str(self.name)[:60]!r}"
                              + ("..." if len(str(self.name)) > 60 else ""))
