@@ -125,6 +125,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     _check_time_series([scenario], f"{args.scenario}: simulation")
+    from quadawc.campaign.store import check_not_in_results
+
+    check_not_in_results(args.out, "--out")  # runs/ and timeseries/ of sweep results hold their Parquet files only
     out = _output_folder(args.out)
     _progress(f"flying {scenario.name} (up to {scenario.simulation.duration_s:g} s)...")
     result = simulate(scenario)

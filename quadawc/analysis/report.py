@@ -30,7 +30,7 @@ from typing import Any, Iterable, Iterator, NamedTuple, Sequence
 import numpy as np
 
 from quadawc.campaign.spec import SweepError
-from quadawc.campaign.store import read_campaign, read_results
+from quadawc.campaign.store import check_not_in_results, read_campaign, read_results
 
 __all__ = ["report", "wilson_interval"]
 
@@ -616,6 +616,14 @@ def _write_summaries(out: Path, summary: dict, markdown: str) -> list[Path]:
 
 # ---------------------------------------------------------------- the report
 
+def _check_out(out: Path) -> None:
+    """Refuse an output folder that is a file, or lies in a results folder's ``runs/`` or ``timeseries/``."""
+    check_not_in_results(out, "--out")
+    if out.exists() and not out.is_dir() or out.is_symlink() and not out.exists():
+        raise SweepError(f"--out: {out} exists and is not a folder")
+
+
+
 def report(results_dir: str | Path, out_dir: str | Path | None = None,
            heatmap: tuple[str, str] | None = None) -> dict:
     """Write summary tables and figures of a sweep's results.
@@ -638,11 +646,15 @@ def report(results_dir: str | Path, out_dir: str | Path | None = None,
     Raises
     ------
     SweepError
-        If ``results_dir`` holds no results, or a ``heatmap`` column does not exist.
+        If ``results_dir`` holds no results, a ``heatmap`` column does not exist, or ``out_dir`` is a
+        file or lies inside a results folder's ``runs/`` or ``timeseries/``.
     """
     results_dir = Path(results_dir)
+    if results_dir.name == "runs" and not (results_dir / "runs").is_dir():  # OUT/runs names the results OUT
+        results_dir = results_dir.parent
     frame, campaign = _read_runs(results_dir)
     out = Path(out_dir) if out_dir is not None else results_dir / "report"
+    _check_out(out)
     sweep = _describe_sweep(frame, campaign, results_dir.name)
     columns = _heatmap_columns(sweep, heatmap)  # a bad column fails before anything is written
     out.mkdir(parents=True, exist_ok=True)

@@ -31,10 +31,19 @@ AXIS_KEYS = {"field", "fields", "label", "names", "values", "start", "stop", "nu
              "relative", *_DISTRIBUTION_KEYS}
 
 
+def _span(start: Any, stop: Any, name: str) -> float:
+    """``stop - start`` as a float, refused unless finite (``start = -1e308``, ``stop = 1e308`` overflow)."""
+    span = float(stop) - float(start)  # Python floats: an overflow is inf, without a warning
+    if not math.isfinite(span):
+        raise SweepError(f"{name}: stop - start must be a finite number, got start={start!r}, stop={stop!r}")
+    return span
+
+
 def _linspace(start: Any, stop: Any, num: int, name: str) -> tuple:
     """``num`` values from ``start`` to ``stop``: integers where they fall on integers."""
     if num > LIMITS.campaign_runs:
         raise SweepError(f"{name}: {num} values, more than the {LIMITS.campaign_runs} runs a campaign may have")
+    _span(start, stop, name.removesuffix(".num") + ".stop")
     if num == 1:
         return (start,)
     if all(isinstance(v, int) for v in (start, stop)) and (stop - start) % (num - 1) == 0:
@@ -45,9 +54,11 @@ def _linspace(start: Any, stop: Any, num: int, name: str) -> tuple:
 def _arange(start: Any, stop: Any, step: Any, name: str) -> tuple:
     """The values from ``start`` to ``stop`` (included, to rounding) by ``step``."""
     number(name, step, error=SweepError)
-    if step == 0 or (stop - start) * step < 0:
+    span = _span(start, stop, name.removesuffix(".step") + ".stop")
+    if step == 0 or span * step < 0:
         raise SweepError(f"{name}: expected a finite non-zero number towards stop, got {step!r}")
-    count = math.floor((stop - start) / step + 1e-9) + 1
+    ratio = span / float(step)
+    count = math.floor(ratio + 1e-9) + 1 if math.isfinite(ratio) else math.inf
     if count > LIMITS.campaign_runs:
         raise SweepError(f"{name}: gives {count:.3g} values, more than the {LIMITS.campaign_runs} runs a campaign may "
                          "have")
@@ -166,7 +177,7 @@ def _check_choices(fields: list[str], values: list, where: str, source: str, bas
 
 
 def _random_axis(index: int, fields: list[str], label: str, table: dict, where: str, source: str,
-                 relative: bool, params: dict, seed: int, base: Scenario) -> Axis:
+                 relative: bool, params: dict, seed: int, base: Scenario, room: int) -> Axis:
     """An axis with a distribution: drawn per run, or its ``samples`` draws used as a grid."""
     for key in ("start", "stop", "num", "step", "names"):
         if key in table:
@@ -187,6 +198,10 @@ def _random_axis(index: int, fields: list[str], label: str, table: dict, where: 
     if "samples" not in table:
         return axis
     samples = integer(f"{source}: {where}.samples", table["samples"], minimum=1, error=SweepError)
+    if samples > room:  # checked before any value is drawn
+        raise SweepError.at(source, f"{where}.samples", f"{samples} draws give more than the {LIMITS.campaign_runs} "
+                                                         "runs a campaign may have (with the repeats and the grid "
+                                                         "axes before it)")
     # A fixed set of draws, used as a grid: seeded by the spec's seed and the field.
     rng = np.random.default_rng([seed, 2, stream(fields)])
     values = tuple(draw(axis, rng)[0] for _ in range(samples))
@@ -194,8 +209,12 @@ def _random_axis(index: int, fields: list[str], label: str, table: dict, where: 
                 relative=relative)
 
 
-def parse_axis(index: int, table: Any, source: str, base: Scenario, world: WorldSpec | None, seed: int) -> Axis:
+def parse_axis(index: int, table: Any, source: str, base: Scenario, world: WorldSpec | None, seed: int,
+               room: int = LIMITS.campaign_runs) -> Axis:
     """The ``index``-th ``[[axis]]`` table of the spec file ``source``, checked against ``base`` and ``world``.
+
+    ``room`` is the most values the axis may have (the runs left to the campaign by the
+    repeats and the axes before it): ``samples`` beyond it are refused before any is drawn.
 
     Raises
     ------
@@ -222,4 +241,4 @@ def parse_axis(index: int, table: Any, source: str, base: Scenario, world: World
     params = {k: table[k] for k in _DISTRIBUTION_KEYS if k in table}
     if table.get("distribution") is None:
         return _grid_axis(index, fields, label, table, where, source, relative, params)
-    return _random_axis(index, fields, label, table, where, source, relative, params, seed, base)
+    return _random_axis(index, fields, label, table, where, source, relative, params, seed, base, room)

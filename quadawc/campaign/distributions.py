@@ -41,8 +41,18 @@ def stream(fields: Sequence[str]) -> int:
 
 # Each check takes the parameters and ``at(key)``, the parameter's name in messages.
 
+def _same_shape(arrays: dict, at: Callable[[str], str]) -> None:
+    """Refuse parameters (name -> array) of which two are vectors of different lengths (a number goes with any)."""
+    shaped = {key: a.shape for key, a in arrays.items() if a.ndim}
+    if len(set(shaped.values())) > 1:
+        last = list(shaped)[-1]
+        given = ", ".join(f"{key} has {'x'.join(map(str, shape))}" for key, shape in shaped.items())
+        raise SweepError(f"{at(last)}: expected a number or as many values as the other parameters ({given})")
+
+
 def _check_uniform(p: dict, at: Callable[[str], str]) -> None:
     low, high = numbers(at("low"), p["low"], error=SweepError), numbers(at("high"), p["high"], error=SweepError)
+    _same_shape({"low": low, "high": high}, at)
     if np.any(low > high):
         raise SweepError(f"{at('high')}: must be >= low, got low={p['low']!r}, high={p['high']!r}")
     with np.errstate(over="ignore"):
@@ -52,10 +62,11 @@ def _check_uniform(p: dict, at: Callable[[str], str]) -> None:
 
 
 def _check_normal(p: dict, at: Callable[[str], str]) -> None:
-    numbers(at("mean"), p["mean"], error=SweepError)
-    if np.any(numbers(at("std"), p["std"], error=SweepError) < 0):
+    mean, std = numbers(at("mean"), p["mean"], error=SweepError), numbers(at("std"), p["std"], error=SweepError)
+    if np.any(std < 0):
         raise SweepError(f"{at('std')}: must be >= 0, got {p['std']!r}")
     bounds = {key: numbers(at(key), p[key], error=SweepError) for key in ("low", "high") if key in p}
+    _same_shape({"mean": mean, "std": std, **bounds}, at)
     if len(bounds) == 2 and np.any(bounds["low"] > bounds["high"]):
         raise SweepError(f"{at('high')}: must be >= low")
 
@@ -72,7 +83,7 @@ def _check_choice(p: dict, at: Callable[[str], str]) -> None:
         raise SweepError(f"{at('values')}: expected a non-empty array, got {values!r}")
     if "weights" in p:
         weights = vector(at("weights"), p["weights"], len(values), error=SweepError)
-        if any(w < 0 for w in weights) or sum(weights) <= 0:
+        if any(w < 0 for w in weights) or max(weights) <= 0:
             raise SweepError(f"{at('weights')}: expected {len(values)} numbers >= 0 with a positive sum, "
                              f"got {p['weights']!r}")
 
@@ -138,7 +149,10 @@ def draw(axis: Axis, rng: np.random.Generator) -> tuple[Any, dict]:
         return int(rng.integers(p["low"], p["high"], endpoint=True)), {}
     if name == "choice":
         weights = p.get("weights")
-        probabilities = None if weights is None else np.asarray(weights, float) / float(sum(weights))
+        probabilities = None
+        if weights is not None:  # scaled by the largest first: weights of 1e308 have a sum of inf
+            scaled = np.asarray(weights, float) / float(max(weights))
+            probabilities = scaled / scaled.sum()
         return plain(p["values"][int(rng.choice(len(p["values"]), p=probabilities))]), {}
     if name == "direction_xy":
         low, high = p.get("azimuth_deg", (0.0, 360.0))

@@ -327,7 +327,7 @@ def run_sweep(
         lock = lock_results(out)
         pending = resume(out, spec, runs, digest)
         skipped = len(runs) - len(pending)
-        writer = PartWriter(spec, runs, out)
+        writer = PartWriter(spec, runs, out, digest)
         batches = _batches(pending, batch_size)
         counter = _Progress(progress, spec.name, len(runs), skipped)
         with _Stop() as stop:

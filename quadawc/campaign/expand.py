@@ -27,6 +27,7 @@ from quadawc.campaign.paths import FieldError, get_field, parse_path, plain, rel
 from quadawc.campaign.spec import Axis, RunSpec, SweepError, SweepSpec, check_world_size
 from quadawc.scenario.scenario import Scenario
 from quadawc.scenario.random_worlds import GENERATORS, WorldError
+from quadawc.validate import shown as short
 
 __all__ = ["expand"]
 
@@ -170,7 +171,7 @@ def _build_run(context: _Context, run_id: int, replicate: int, draw_index: int, 
         parameters.update(_columns_of(column, plain(v)))
 
     def describe() -> str:
-        shown = ", ".join(f"{k}={v!r}" for k, v in parameters.items())
+        shown = ", ".join(f"{k}={short(v, 60)}" for k, v in parameters.items())  # a 400-digit value, cut
         return f"run {run_id}" + (f" ({shown})" if shown else "")
 
     try:

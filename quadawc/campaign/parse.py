@@ -25,7 +25,7 @@ from quadawc.model.presets import preset
 from quadawc.scenario.paper import paper
 from quadawc.scenario.scenario import Scenario, paper_case
 from quadawc.scenario.random_worlds import GENERATORS
-from quadawc.validate import LIMITS, choice, integer, string
+from quadawc.validate import LIMITS, choice, integer, shown, string
 
 __all__ = ["load_spec", "spec_from_dict"]
 
@@ -144,7 +144,10 @@ def _parse_timeseries(table: Any, source: str) -> TimeSeriesSpec:
     columns = table.get("columns", [])
     if not isinstance(columns, list) or any(c not in COLUMNS for c in columns):
         bad = [c for c in columns if c not in COLUMNS] if isinstance(columns, list) else columns
-        raise SweepError.at(source, "timeseries.columns", f"unknown column(s) {bad!r}; see quadawc.COLUMNS")
+        raise SweepError.at(source, "timeseries.columns", f"unknown column(s) {shown(bad)}; see quadawc.COLUMNS")
+    repeated = sorted({c for c in columns if columns.count(c) > 1})
+    if repeated:  # a Parquet file holds each column once
+        raise SweepError.at(source, "timeseries.columns", f"column(s) {repeated!r} given more than once")
     return TimeSeriesSpec(tuple(runs), every, log_every, tuple(columns))
 
 
@@ -199,7 +202,11 @@ def spec_from_dict(data: dict, source: str = "<sweep>", base_dir: str | Path = "
     axes_data = data.get("axis", [])
     if not isinstance(axes_data, list):
         raise SweepError.at(source, "axis", "expected an array of tables ([[axis]])")
-    axes = tuple(parse_axis(i, table, source, base, world, seed) for i, table in enumerate(axes_data))
+    axes = []
+    for i, table in enumerate(axes_data):
+        room = max(LIMITS.campaign_runs // campaign_size(tuple(axes), repeats), 1)
+        axes.append(parse_axis(i, table, source, base, world, seed, room))
+    axes = tuple(axes)
     runs = campaign_size(axes, repeats)
     if runs > LIMITS.campaign_runs:
         raise SweepError.at(source, "axis", f"{runs:.3g} runs (the grid axes' lengths x repeats), more than the "

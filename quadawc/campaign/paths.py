@@ -17,6 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from quadawc.scenario.config import OBSTACLE_KINDS, WIND_KINDS, ConfigError, build_list
+from quadawc.validate import shown
 
 __all__ = ["FieldError", "parse_path", "format_path", "flatten_table", "kind_of", "get_field", "plain",
            "replace_fields", "relative_value", "check_value"]
@@ -147,7 +148,11 @@ def replace_fields(obj: Any, changes: list[tuple[tuple, Any]], prefix: tuple = (
     """
     for segments, value in changes:
         if not segments:
-            new = _coerce(_built_obstacles_and_winds(prefix, plain(value)), obj)
+            try:
+                new = _coerce(_built_obstacles_and_winds(prefix, plain(value)), obj)
+            except OverflowError:  # TOML integers have no bound; float() of 10**400 overflows
+                raise FieldError(format_path(prefix), f"expected a number, got {shown(value)} (too large for a "
+                                                      "float)") from None
             if dataclasses.is_dataclass(obj) and not dataclasses.is_dataclass(new):  # a model may replace a model
                 raise FieldError(format_path(prefix), f"is a table of {type(obj).__name__} fields; set its fields "
                                                       f"(e.g. '{format_path(prefix)}.<field>'), got {value!r}")

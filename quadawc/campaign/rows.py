@@ -15,7 +15,7 @@ import numpy as np
 
 from quadawc.sim.layout import COLUMNS, METRICS, Termination
 from quadawc.campaign.spec import RunSpec, SweepSpec
-from quadawc.campaign.store import atomic_write_table, part_path, timeseries_path
+from quadawc.campaign.store import FINGERPRINT_KEY, atomic_write_table, part_path, timeseries_path
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import is_number
 
@@ -88,13 +88,18 @@ class PartWriter:
         Every run of the campaign: the schema holds a column for each of their parameters.
     out : Path
         The results folder.
+    fingerprint : str, optional
+        The campaign's fingerprint (:func:`quadawc.campaign.store.fingerprint`), written into
+        the schema metadata of every file (key ``quadawc.fingerprint``), so that a part of
+        another campaign is recognised when the rows are read.
     """
 
-    def __init__(self, spec: SweepSpec, runs: Sequence[RunSpec], out: Path):
+    def __init__(self, spec: SweepSpec, runs: Sequence[RunSpec], out: Path, fingerprint: str | None = None):
         import pyarrow as pa
 
         self.spec = spec
         self.out = out
+        self.metadata = {} if fingerprint is None else {FINGERPRINT_KEY: fingerprint.encode()}
         names, self.types = _parameter_columns(runs)
         self.names = [n for n in names if n not in _IDENTITY]
         arrow = {"bool": pa.bool_(), "int64": pa.int64(), "float64": pa.float64(), "string": pa.string()}
@@ -105,7 +110,7 @@ class PartWriter:
         fields += [pa.field("termination", pa.string()), pa.field("reached", pa.bool_())]
         fields += [pa.field(n, pa.float64()) for n in _FLOAT_RESULTS]
         fields += [pa.field("timeseries", pa.bool_())]
-        self.schema = pa.schema(fields)
+        self.schema = pa.schema(fields, metadata=self.metadata or None)
 
     def write(self, batch: Sequence[RunSpec], metrics: np.ndarray, series: dict) -> None:
         """Write the part of ``batch`` (its first run names it) and the time series in ``series``.
@@ -131,7 +136,8 @@ class PartWriter:
             path.parent.mkdir(exist_ok=True)
             frame = pd.DataFrame(data, columns=list(COLUMNS))[wanted]
             frame.insert(0, "run_id", batch[i].run_id)
-            atomic_write_table(path, pa.Table.from_pandas(frame, preserve_index=False))
+            table = pa.Table.from_pandas(frame, preserve_index=False)
+            atomic_write_table(path, table.replace_schema_metadata({**(table.schema.metadata or {}), **self.metadata}))
 
     def _columns(self, batch: Sequence[RunSpec], metrics: np.ndarray) -> dict[str, list]:
         """The batch's rows, column by column."""

@@ -16,16 +16,18 @@ import json
 import math
 import os
 import re
+import stat
 from pathlib import Path
 from typing import IO, Any, Callable, Sequence
 
 from quadawc import __version__
 from quadawc.campaign.spec import RunSpec, SweepError, SweepSpec
 from quadawc.scenario.config import read_text
-from quadawc.validate import integer, string
+from quadawc.validate import integer, shown, string
 
 __all__ = ["read_results", "read_campaign", "arrival_table", "fingerprint", "check_out", "lock_results", "resume",
-           "atomic_write_table", "part_path", "runs_dir", "timeseries_path"]
+           "atomic_write_table", "part_path", "runs_dir", "timeseries_path", "check_not_in_results",
+           "FINGERPRINT_KEY"]
 
 
 # ----------------------------------------------------------------------------- the folder
@@ -51,6 +53,27 @@ def _part_files(out: Path) -> list[Path]:
     return sorted(runs.glob("part-*.parquet")) if runs.is_dir() else []
 
 
+def check_not_in_results(out: str | Path, name: str = "--out") -> None:
+    """Refuse an output folder ``out`` inside a results folder's ``runs/`` or ``timeseries/``.
+
+    Those folders hold only the campaign's Parquet files (``pandas.read_parquet(OUT / "runs")``
+    reads every file there), so nothing else may be written into them. A results folder is
+    one whose ``campaign.json`` exists; ``out`` is compared as given and with its links resolved.
+
+    Raises
+    ------
+    SweepError
+        Naming ``name`` (the option or argument that gave ``out``).
+    """
+    given = Path(out)
+    for candidate in (given.absolute(), given.resolve()):
+        for folder in (candidate, *candidate.parents):
+            if folder.name in ("runs", "timeseries") and (folder.parent / "campaign.json").exists():
+                raise SweepError(f"{name}: {out} is inside {folder}, the {folder.name}/ folder of the sweep "
+                                 f"results {folder.parent}, which holds only the campaign's Parquet files; "
+                                 "give a folder outside it")
+
+
 # ----------------------------------------------------------------------------- atomic writes
 
 def _fsync_dir(path: Path) -> None:
@@ -68,9 +91,18 @@ def _fsync_dir(path: Path) -> None:
 
 
 def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
-    """``write(handle)`` into a temporary file beside ``path``, synced, then renamed to ``path``."""
+    """``write(handle)`` into a temporary file beside ``path``, synced, then renamed to ``path``.
+
+    The temporary file is created afresh (a link or file left at its name is removed first,
+    never followed), so that nothing outside the folder is written.
+    """
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as handle:
+    try:
+        tmp.unlink()  # a link is removed, not its target
+    except FileNotFoundError:
+        pass
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+    with os.fdopen(fd, "wb") as handle:
         write(handle)
         handle.flush()
         os.fsync(handle.fileno())
@@ -146,18 +178,32 @@ def _to_toml(data: dict, prefix: str = "") -> str:
 
 # ----------------------------------------------------------------------------- the campaign
 
+#: The key of a Parquet part's schema metadata that holds its campaign's fingerprint.
+FINGERPRINT_KEY = b"quadawc.fingerprint"
+
+
 def fingerprint(runs: Sequence[RunSpec], spec: SweepSpec) -> str:
-    """A hash of everything that shapes a row or a file: each run's scenario, parameters (names,
-    model axes, columns) and time-series choice, the axes' labels and names, the time-series
-    settings. A resumed sweep must match it (the campaign's name may change: it is the
-    spec file's name unless the spec gives one)."""
+    """A hash of everything that shapes a row or a file: the campaign's size, seed, repeats and
+    ``random_per``, its world and time-series settings, each axis (fields, label, kind, values,
+    names, distribution and its parameters, relative), and each run's id, scenario key,
+    replicate, parameters (names, values and their types, in column order) and time-series
+    choice. A resumed sweep must match it (the campaign's name and description may change:
+    they shape no row; the name is the spec file's name unless the spec gives one)."""
     digest = hashlib.blake2b(digest_size=16)
-    digest.update(f"campaign 2;{spec.timeseries!r};".encode())
+
+    def add(*items: Any) -> None:
+        digest.update(repr(items).encode())
+        digest.update(b";")
+
+    world = None if spec.world is None else (spec.world.generator, spec.world.mode,
+                                             sorted((k, repr(v)) for k, v in spec.world.parameters.items()))
+    add("campaign 3", len(runs), spec.seed, spec.repeats, spec.random_per, world, spec.timeseries)
     for axis in spec.axes:
-        digest.update(f"{axis.fields!r}:{axis.label!r}:{axis.kind}:{axis.names!r}:{axis.relative};".encode())
+        add(axis.index, axis.fields, axis.label, axis.kind, axis.values, axis.names, axis.distribution,
+            sorted((k, repr(v)) for k, v in axis.parameters.items()), axis.relative)
     for run in runs:
-        parameters = sorted((name, repr(value)) for name, value in run.parameters.items())
-        digest.update(f"{run.run_id}:{run.key}:{int(run.timeseries)}:{parameters!r};".encode())
+        parameters = [(name, type(value).__name__, repr(value)) for name, value in run.parameters.items()]
+        add(run.run_id, run.key, run.replicate, bool(run.timeseries), parameters)
     return digest.hexdigest()
 
 
@@ -234,7 +280,9 @@ def _refuse_another_campaign(out: Path, fingerprint: str) -> None:
 
 
 def check_out(out: Path, fingerprint: str) -> None:
-    """Refuse a results folder ``out`` that is a file, holds other files, or another campaign's results."""
+    """Refuse a results folder ``out`` that is a file, lies in another's ``runs/`` or ``timeseries/``, holds
+    other files, or another campaign's results."""
+    check_not_in_results(out)
     if out.exists() and not out.is_dir():
         raise SweepError(f"{out}: exists and is not a folder")
     if out.is_dir() and not (out / "campaign.json").exists():
@@ -262,8 +310,24 @@ def _prepare_out(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprin
 
 
 def lock_results(out: Path) -> IO:
-    """An exclusive lock on the results folder ``out``, held until the handle is closed."""
-    handle = open(out / ".lock", "w")
+    """An exclusive lock on the results folder ``out``, held until the handle is closed.
+
+    ``OUT/.lock`` is opened without following a link and never truncated: a lock that is a
+    link, or not a regular file, is refused (nothing outside the folder is opened for writing).
+    """
+    path = out / ".lock"
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+    try:
+        fd = os.open(path, flags, 0o644)
+    except OSError as error:
+        if path.is_symlink():
+            raise SweepError(f"{path}: is a symbolic link; a results folder's lock must be a regular file "
+                             "(remove it)") from None
+        raise SweepError(f"{path}: cannot open the lock: {error.strerror or error}") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise SweepError(f"{path}: is not a regular file; a results folder's lock must be one (remove it)")
+    handle = os.fdopen(fd, "r+b", buffering=0)
     try:
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -272,16 +336,18 @@ def lock_results(out: Path) -> IO:
     return handle
 
 
-def _done_runs(out: Path) -> dict[int, str]:
-    """Run id -> run key of every run that the parts in ``out`` hold."""
+def _done_runs(out: Path) -> tuple[dict[int, str], dict[Path, str | None]]:
+    """Run id -> run key of every run that the parts in ``out`` hold, and each part's fingerprint (None if none)."""
     done: dict[int, str] = {}
+    stamps: dict[Path, str | None] = {}
     for path in _part_files(out):
         table = _read_part(path, ("run_id", "run_key"))
+        stamps[path] = _stamp(table)
         for run_id, key in zip(table.column("run_id").to_pylist(), table.column("run_key").to_pylist()):
             if run_id in done:
                 raise SweepError(f"{out}: run {run_id} appears in two parts")
             done[run_id] = key
-    return done
+    return done, stamps
 
 
 def resume(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str) -> list[RunSpec]:
@@ -290,17 +356,21 @@ def resume(out: Path, spec: SweepSpec, runs: Sequence[RunSpec], fingerprint: str
     Raises
     ------
     SweepError
-        If ``out`` holds another campaign, or a run whose scenario differs from the campaign's.
+        If ``out`` holds another campaign, a run whose scenario differs from the campaign's,
+        or a part without the campaign's fingerprint.
     """
     _prepare_out(out, spec, runs, fingerprint)
     runs_dir(out).mkdir(exist_ok=True)
     for folder in (out, runs_dir(out), out / "timeseries"):
         _clean_tmp(folder)
-    done = _done_runs(out)
+    done, stamps = _done_runs(out)
     by_id = {r.run_id: r for r in runs}
     for run_id, key in done.items():
         if run_id not in by_id or by_id[run_id].key != key:
             raise SweepError(f"{out}: run {run_id} on disk differs from the campaign's; use another --out")
+    for path, stamp in stamps.items():
+        if stamp != fingerprint:
+            raise SweepError(f"{path}: {_foreign(stamp)}; remove it or use another --out")
     return [r for r in runs if r.run_id not in done]
 
 
@@ -332,6 +402,47 @@ def _read_part(path: Path, columns: Sequence[str] | None = None):
         raise SweepError(f"{path}: cannot read: {error}") from None
 
 
+def _stamp(table) -> str | None:
+    """The campaign fingerprint in the schema metadata of a part's Arrow ``table`` (None if it has none)."""
+    value = (table.schema.metadata or {}).get(FINGERPRINT_KEY)
+    return value.decode("utf-8", "replace") if value is not None else None
+
+
+def _foreign(stamp: str | None) -> str:
+    """Why a part whose fingerprint ``stamp`` is not its campaign's cannot be read with it."""
+    if stamp is None:
+        return "has no campaign fingerprint (copied in from elsewhere?) while this campaign's parts carry one"
+    return f"is a part of another campaign (fingerprint {shown(stamp, 40)}, not this campaign's)"
+
+
+def _check_parts(out: Path, parts: list[tuple[Path, Any]], campaign: dict | None) -> None:
+    """Refuse parts that cannot all belong to the campaign of ``out``.
+
+    A part written by quadawc carries its campaign's fingerprint; each must be the one in
+    ``campaign.json`` (or, where that cannot be read, the same in every part). Parts without
+    one (written before quadawc kept it) are read only where no part carries one. Every
+    ``run_id`` lies in ``[0, total_runs)`` and the first names its part.
+    """
+    expected = campaign.get("fingerprint") if campaign else None
+    stamps = {path: _stamp(table) for path, table in parts}
+    if any(stamp is not None for stamp in stamps.values()):
+        reference = expected if expected is not None else next(s for s in stamps.values() if s is not None)
+        for path, stamp in stamps.items():
+            if stamp != reference:
+                raise SweepError(f"{path}: {_foreign(stamp)}; remove it to read the others")
+    total = campaign.get("total_runs") if campaign else None
+    for path, table in parts:
+        ids = table.column("run_id").to_pylist()
+        bad = [i for i in ids if i is None or i < 0 or (total is not None and i >= total)]
+        if bad:
+            limit = f"[0, {total})" if total is not None else ">= 0"
+            raise SweepError(f"{path}: run_id {bad[0]} is not a run of this campaign (run ids are {limit})")
+        match = re.fullmatch(r"part-(\d+)\.parquet", path.name)
+        if ids and match and int(match.group(1)) != ids[0]:
+            raise SweepError(f"{path}: begins with run {ids[0]}, not with the run its name gives (copied in or "
+                             "renamed?)")
+
+
 def read_results(out: str | Path):
     """All finished runs of a sweep as one :class:`pandas.DataFrame`, sorted by ``run_id``.
 
@@ -340,7 +451,8 @@ def read_results(out: str | Path):
     Raises
     ------
     SweepError
-        If ``out`` holds no sweep results, or a run appears twice.
+        If ``out`` holds no sweep results, a run appears twice or is not one of the
+        campaign's, or a part belongs to another campaign (see :func:`_check_parts`).
     """
     import pandas as pd
     import pyarrow as pa
@@ -355,11 +467,14 @@ def read_results(out: str | Path):
         if not (out / "campaign.json").exists():
             raise SweepError(f"{out}: not a sweep results folder (no campaign.json, no runs/part-*.parquet)")
         return pd.DataFrame(columns=["run_id"])
-    tables = []
-    for path in files:
-        tables.append(_read_part(path))
     try:
-        frame = pa.concat_tables(tables, promote_options="default").to_pandas()
+        campaign = read_campaign(out)
+    except SweepError:  # missing or damaged: the parts are checked against each other only
+        campaign = None
+    parts = [(path, _read_part(path)) for path in files]
+    _check_parts(out, parts, campaign)
+    try:
+        frame = pa.concat_tables([table for _, table in parts], promote_options="default").to_pandas()
     except pa.ArrowException as error:
         raise SweepError(f"{out}: parts of different schemas (a part of another campaign?): {error}") from None
     frame = frame.sort_values("run_id", kind="stable").reset_index(drop=True)
