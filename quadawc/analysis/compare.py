@@ -5,6 +5,13 @@ for gust magnitudes from 0 upwards, per strategy, in one batch, and :func:`large
 refines, by bisection, the largest magnitude up to which every gust tried was survived
 (the vehicle arrived). The gust swept is the scenario's first rectangular gust, or, if it
 has none, the paper's (along +j, from 1 s to 3 s).
+
+An entry is a strategy with ``:`` options: the AWC's reading (:data:`READING_VARIANTS`) and
+the nominal controller (:data:`CONTROLLER_VARIANTS`): ``:px4-cascade`` flies PX4's cascade,
+``:paper-controller`` the paper's controller (without either, the scenario's own), and
+``:no-freeze`` switches PX4's integrator anti-windup off. So "paper-static" (the paper's
+controller and AWC), "px4" (the paper's controller, PX4's allocator) and "px4:px4-cascade"
+(PX4's cascade and allocator) are rows of one table.
 """
 
 from __future__ import annotations
@@ -20,14 +27,14 @@ import numpy as np
 
 from quadawc.sim.pack import log_bytes
 from quadawc.sim.runner import simulate_batch
-from quadawc.scenario.scenario import AWC_DEADZONES, AWC_LOOPS, Scenario
+from quadawc.scenario.scenario import AWC_DEADZONES, AWC_LOOPS, ControllerOptions, Scenario
 from quadawc.sim.result import Result
 from quadawc.strategies import STRATEGIES
 from quadawc.validate import LIMITS, number, shown, within
 from quadawc.model.wind import RectangularGust
 
 __all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust", "write_comparison",
-           "format_layout_gusts", "READING_VARIANTS", "DEFAULT_ENTRIES"]
+           "format_layout_gusts", "READING_VARIANTS", "CONTROLLER_VARIANTS", "CONTROLLER_OPTIONS", "DEFAULT_ENTRIES"]
 
 
 #: The static AWC's readings compared by default beside the strategies: ``NAME:OPTION:...``
@@ -35,7 +42,13 @@ __all__ = ["compare_strategies", "comparison_row", "gust_sweep", "largest_gust",
 #: "designed" (K_A, K_a from :func:`quadawc.design.gains.saturation_designed_gains` for that deadzone).
 READING_VARIANTS = ("paper-static:box", "paper-static:propeller", "paper-static:box:designed",
                     "paper-static:propeller:designed")
-DEFAULT_ENTRIES = tuple(STRATEGIES) + READING_VARIANTS
+#: The controller's options of an entry: the controller it flies, and PX4's anti-windup off.
+CONTROLLER_OPTIONS = {"px4-cascade": {"controller": "px4"}, "paper-controller": {"controller": "paper"},
+                      "no-freeze": {"controller_options": ControllerOptions(saturation_freeze=False,
+                                                                            velocity_anti_windup=False)}}
+#: PX4's cascade beside the paper's controller: with PX4's allocator, with and without its freezing.
+CONTROLLER_VARIANTS = ("px4:px4-cascade", "px4:px4-cascade:no-freeze")
+DEFAULT_ENTRIES = tuple(STRATEGIES) + READING_VARIANTS + CONTROLLER_VARIANTS
 
 
 @functools.lru_cache(maxsize=None)
@@ -50,7 +63,8 @@ def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
     name, *options = entry.split(":")
     if name not in STRATEGIES:
         raise ValueError(f"strategy: expected one of {', '.join(STRATEGIES)} (with :box, :propeller, :exact, "
-                         f":delayed, :open or :designed for the AWC's reading), got {shown(entry)}")
+                         f":delayed, :open or :designed for the AWC's reading, :px4-cascade, :paper-controller or "
+                         f":no-freeze for the controller), got {shown(entry)}")
     changes = {"saturation": True, "strategy": name}
     designed = False
     for option in options:
@@ -60,9 +74,11 @@ def _with_strategy(scenario: Scenario, entry: str) -> Scenario:
             changes["awc_loop"] = option
         elif option == "designed":
             designed = True
+        elif option in CONTROLLER_OPTIONS:
+            changes.update(CONTROLLER_OPTIONS[option])
         else:
             raise ValueError(f"strategy {shown(entry)}: unknown option {shown(option)}; expected one of "
-                             f"{', '.join((*AWC_DEADZONES, *AWC_LOOPS, 'designed'))}")
+                             f"{', '.join((*AWC_DEADZONES, *AWC_LOOPS, 'designed', *CONTROLLER_OPTIONS))}")
     flown = dataclasses.replace(scenario, **changes)
     if designed:
         flown = dataclasses.replace(flown, gains=_designed_gains(flown.vehicle, flown.awc_deadzone, flown.gains))
@@ -178,7 +194,9 @@ def write_comparison(scenario: Scenario, out: Path, *, strategies: Sequence[str]
     table = {"scenario": scenario.name, "strategies": {n: comparison_row(r) for n, r in results.items()}}
     for n, r in results.items():
         table["strategies"][n].update({"awc_deadzone": r.scenario.awc_deadzone, "awc_loop": r.scenario.awc_loop,
-                                       "k_A": r.scenario.gains.k_A, "k_a": list(r.scenario.gains.k_a)})
+                                       "k_A": r.scenario.gains.k_A, "k_a": list(r.scenario.gains.k_a),
+                                       "controller": r.scenario.controller,
+                                       "controller_options": dataclasses.asdict(r.scenario.controller_options)})
     magnitudes = np.round(np.arange(0.0, gust_max_n + 1e-9, gust_step_n), 6)
     say(f"gust sweep: {len(names)} strategies x {len(magnitudes)} magnitudes (0 to {gust_max_n:g} N)...")
     sweep = gust_sweep(scenario, names, magnitudes)

@@ -3,11 +3,12 @@
 A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``saturation`` and ``strategy``), ``saturation``, ``strategy``, ``awc_deadzone``
 (``"box"`` or ``"propeller"``), ``awc_loop`` (``"exact"``, ``"delayed"`` or ``"open"``),
-``awc_box_limits`` (4 numbers), ``start_m``,
+``awc_box_limits`` (4 numbers), ``controller`` (``"paper"`` or ``"px4"``), ``start_m``,
 ``destination_m``, ``ground_z_m`` (the ground plane's z in m, k down; no ground when absent), ``vehicle`` (a preset's
 name, ``vehicle = "crazyflie-2"``: :data:`quadawc.model.presets.PRESETS`, ``docs/vehicles.md``), and the tables
 ``[vehicle]`` (its fields; with ``preset = "..."`` the fields given change that preset's), ``[gains]``, ``[guidance]``,
-``[sensor]``, ``[simulation]`` (``gains = "design"`` instead of a ``[gains]`` table asks for
+``[sensor]``, ``[simulation]``, ``[controller_options]`` (PX4's anti-windup switches,
+:class:`~quadawc.scenario.scenario.ControllerOptions`) (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
 by the LMIs: :func:`quadawc.design.gains.saturation_designed_gains`), ``[[obstacles]]`` (each with
 ``type = "sphere" | "box" | "cylinder"``) and ``[[wind]]`` (``type = "rectangular_gust" | "constant" | "one_minus_cosine" | "dryden"``). Each table's
@@ -27,7 +28,7 @@ import typing
 from pathlib import Path
 from typing import Any, Callable
 
-from quadawc.scenario.scenario import AWC_DEADZONES, Gains, Guidance, Scenario, Simulation, paper_case
+from quadawc.scenario.scenario import AWC_DEADZONES, ControllerOptions, Gains, Guidance, Scenario, Simulation, paper_case
 from quadawc.validate import annotated, choice, integer, kind, shown
 from quadawc.model.sensor import Sensor
 from quadawc.model.vehicle import Vehicle
@@ -47,14 +48,15 @@ class ConfigError(ValueError):
     """A scenario file that cannot be used; the message names the file and the field."""
 
 
-_TABLES = {"vehicle": Vehicle, "gains": Gains, "guidance": Guidance, "sensor": Sensor, "simulation": Simulation}
+_TABLES = {"vehicle": Vehicle, "gains": Gains, "guidance": Guidance, "sensor": Sensor, "simulation": Simulation,
+           "controller_options": ControllerOptions}
 #: The obstacle models of ``[[obstacles]]``, by their ``type``.
 OBSTACLE_KINDS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
 #: The wind models of ``[[wind]]``, by their ``type``.
 WIND_KINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
               "dryden": DrydenTurbulence}
 _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
-              "destination_m", "ground_z_m", "obstacles", "wind", *_TABLES}
+              "destination_m", "ground_z_m", "controller", "obstacles", "wind", *_TABLES}
 
 
 def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = (), base: Any = None) -> Any:
@@ -212,7 +214,7 @@ def _scenario(data: dict, prefix: str) -> Scenario:
     for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),
                             ("awc_loop", str), ("awc_box_limits", tuple[float, float, float, float]),
                             ("start_m", tuple[float, float, float]), ("destination_m", tuple[float, float, float]),
-                            ("ground_z_m", float)):
+                            ("ground_z_m", float), ("controller", str)):
         if key in data:
             parts[key] = annotated(key, data[key], annotation, error=ConfigError)
     if "case" in data:

@@ -26,13 +26,16 @@ from quadawc.model.world import Box, Cylinder, Obstacle, Sphere, encode_world, s
 _signed_distance = getattr(signed_distance, "py_func", signed_distance)
 
 __all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
-           "PaperCase", "PAPER_CASES", "paper_case"]
+           "PaperCase", "PAPER_CASES", "paper_case", "CONTROLLERS", "ControllerOptions"]
 
 #: Saturation-handling strategies available to a run (with ``saturation=True``).
 STRATEGIES = tuple(_STRATEGIES)
 #: The AWC's deadzone models and loop treatments (``Scenario.awc_deadzone``, ``Scenario.awc_loop``).
 AWC_DEADZONES = tuple(_DEADZONES)
 AWC_LOOPS = tuple(_LOOPS)
+#: The nominal controllers (``Scenario.controller``): the paper's laws (11)-(12) and (49), or
+#: PX4's multicopter cascade (:mod:`quadawc.control.px4`, ``docs/px4_cascade.md``).
+CONTROLLERS = ("paper", "px4")
 
 
 @dataclass(frozen=True)
@@ -167,6 +170,28 @@ class Simulation:
 
 
 @dataclass(frozen=True)
+class ControllerOptions:
+    """Options of the nominal controller; the paper's controller has none and ignores them.
+
+    Parameters
+    ----------
+    saturation_freeze : bool
+        PX4's cascade: the rate integrators are frozen per axis and direction by the
+        previous step's saturation flags (PX4's behaviour). False ignores the flags.
+    velocity_anti_windup : bool
+        PX4's cascade: the velocity integrator's vertical freeze and horizontal tracking
+        anti-windup (PX4's behaviour). False integrates the plain error.
+    """
+
+    saturation_freeze: bool = True
+    velocity_anti_windup: bool = True
+
+    def __post_init__(self) -> None:
+        boolean("saturation_freeze", self.saturation_freeze)
+        boolean("velocity_anti_windup", self.velocity_anti_windup)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One flight: vehicle, control, guidance, sensing, world, wind and mission.
 
@@ -215,6 +240,12 @@ class Scenario:
         None (default): derived from the vehicle (and, for ``paper-static-rate``, narrowed
         each step to what the propellers can reach; a given box is used as it is).
     simulation : Simulation
+    controller : {"paper", "px4"}
+        The nominal controller: "paper" (default), the paper's laws, eqs. (11)-(12) with the
+        desired attitude (49); "px4", PX4's position, attitude and rate cascade on the same
+        velocity command (``docs/px4_cascade.md``). Either runs with every strategy.
+    controller_options : ControllerOptions
+        Switches of the controller's own anti-windup (PX4's integrator freezing).
     """
 
     name: str = "scenario"
@@ -233,10 +264,12 @@ class Scenario:
     awc_loop: str = "exact"
     awc_box_limits: tuple[float, float, float, float] | None = None
     simulation: Simulation = field(default_factory=Simulation)
+    controller: str = "paper"
+    controller_options: ControllerOptions = field(default_factory=ControllerOptions)
 
     def __post_init__(self) -> None:
         for part, cls in (("vehicle", Vehicle), ("gains", Gains), ("guidance", Guidance), ("sensor", Sensor),
-                          ("simulation", Simulation)):
+                          ("simulation", Simulation), ("controller_options", ControllerOptions)):
             if not isinstance(getattr(self, part), cls):
                 raise ValueError(f"{part}: expected a {cls.__name__}, got {shown(getattr(self, part))}")
         if not isinstance(self.name, str) or not 0 < len(self.name) <= 200 or not self.name.isprintable():
@@ -261,6 +294,7 @@ class Scenario:
                 raise ValueError(f"wind[{i}]: expected a wind model, got {shown(model)}")
         boolean("saturation", self.saturation)
         choice("strategy", self.strategy, STRATEGIES)
+        choice("controller", self.controller, CONTROLLERS)
         choice("awc_deadzone", self.awc_deadzone, AWC_DEADZONES)
         choice("awc_loop", self.awc_loop, AWC_LOOPS)
         if self.awc_box_limits is not None:

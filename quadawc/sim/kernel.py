@@ -4,7 +4,9 @@
 loop's arrays once (:class:`Workspace`, :func:`new_workspace`), then runs the stages of
 :mod:`quadawc.sim.stages` in order at each control step until a termination
 (:mod:`quadawc.sim.layout`). It names no strategy: the strategy's family marker selects
-the compiled hooks of :mod:`quadawc.strategies.dispatch`. The entry points
+the compiled hooks of :mod:`quadawc.strategies.dispatch`; nor a controller: the controller's
+marker (``settings.controller``) selects those of :mod:`quadawc.sim.controllers`, the paper's
+laws or PX4's cascade. The entry points
 :func:`quadawc.simulate` and :func:`quadawc.simulate_batch` are in :mod:`quadawc.sim.runner`.
 
 Timing. The controller runs every h = 1 / control_rate_hz seconds and holds its command
@@ -37,15 +39,15 @@ from quadawc.model.actuators import has_motor_dynamics
 from quadawc.model.saturation import hover_squared_speed, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
 from quadawc.model.wind import tabulate_wind
-from quadawc.sim.layout import (M_CLEARANCE, M_DISTANCE, M_MAX_CMD, M_MAX_SPEED, M_PATH, M_ROWS, M_SATURATED,
-                                M_TERMINATION, M_TILT, M_TIME, RUNNING)
-from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, lag, log_row, measure, nominal_wrench, pose,
-                                reference, sense, terminate)
+from quadawc.sim.controllers import CONTROLLER_FLOATS, CONTROLLER_INTEGERS, control, saturation_feedback
+from quadawc.sim.layout import (C_CONTROLLER, M_CLEARANCE, M_DISTANCE, M_MAX_CMD, M_MAX_SPEED, M_PATH, M_ROWS,
+                                M_SATURATED, M_TERMINATION, M_TILT, M_TIME, RUNNING)
+from quadawc.sim.stages import actuate, advance, clearance, deliver, guide, lag, log_row, measure, pose, sense, terminate
 from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, observe, reachable
 
 __all__ = ["run_kernel", "fly_steps", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK",
            "CARRY_INTEGERS", "CARRY_FLOATS", "C_POINTS", "C_INSIDE", "C_ROWS", "C_STEP", "C_REGION", "C_TERMINATION",
-           "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE"]
+           "C_FLAGS", "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE", "F_CONTROLLER"]
 
 #: Control steps whose wind forces the kernel tabulates at once (:func:`quadawc.model.wind.tabulate_wind`).
 WIND_BLOCK = 256
@@ -139,12 +141,13 @@ def finish_metrics(metrics, termination, time, path_length, distance, rows, cont
 
 #: What the loop carries from one call of :func:`fly_steps` to the next, besides the workspace:
 #: integers (the points sensed and those inside the guidance's ellipsoid, the log rows written,
-#: the step, the static AWC's region, the termination) ...
-C_POINTS, C_INSIDE, C_ROWS, C_STEP, C_REGION, C_TERMINATION = 0, 1, 2, 3, 4, 8
-CARRY_INTEGERS = 9
-#: ... and floats (the path length, the strategy's own state x_aw, the time and the distance of the last step).
-F_PATH, F_X_AW, F_TIME, F_DISTANCE = 0, 1, 5, 6
-CARRY_FLOATS = 7
+#: the step, the static AWC's region, the termination, the controller's saturation flags) ...
+C_POINTS, C_INSIDE, C_ROWS, C_STEP, C_REGION, C_TERMINATION, C_FLAGS = 0, 1, 2, 3, 4, 8, 9
+CARRY_INTEGERS = C_FLAGS + CONTROLLER_INTEGERS
+#: ... and floats (the path length, the strategy's own state x_aw, the time and the distance of the last step,
+#: what the controller carries: :mod:`quadawc.sim.controllers`).
+F_PATH, F_X_AW, F_TIME, F_DISTANCE, F_CONTROLLER = 0, 1, 5, 6, 7
+CARRY_FLOATS = F_CONTROLLER + CONTROLLER_FLOATS
 
 
 @jit
@@ -236,6 +239,13 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     n_points, n_inside, rows, step = integers[C_POINTS], integers[C_INSIDE], integers[C_ROWS], integers[C_STEP]
     region = (integers[C_REGION], integers[C_REGION + 1], integers[C_REGION + 2], integers[C_REGION + 3])
     x_aw = (floats[F_X_AW], floats[F_X_AW + 1], floats[F_X_AW + 2], floats[F_X_AW + 3])
+    controller = settings.controller  # its type selects the controller (quadawc.sim.controllers)
+    flags = (integers[C_FLAGS], integers[C_FLAGS + 1], integers[C_FLAGS + 2], integers[C_FLAGS + 3],
+             integers[C_FLAGS + 4], integers[C_FLAGS + 5])
+    memory = (floats[F_CONTROLLER], floats[F_CONTROLLER + 1], floats[F_CONTROLLER + 2], floats[F_CONTROLLER + 3],
+              floats[F_CONTROLLER + 4], floats[F_CONTROLLER + 5], floats[F_CONTROLLER + 6], floats[F_CONTROLLER + 7],
+              floats[F_CONTROLLER + 8], floats[F_CONTROLLER + 9], floats[F_CONTROLLER + 10],
+              floats[F_CONTROLLER + 11])
     termination = integers[C_TERMINATION]
     path_length, time, distance = floats[F_PATH], floats[F_TIME], floats[F_DISTANCE]
     if step % WIND_BLOCK != 0 and termination == RUNNING:  # resumed inside a block: tabulated again, from its table
@@ -253,10 +263,9 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
             n_inside = repulsive_velocity(points, n_points, position, rotation, guidance, repulsive)  # eq. (55)
             guide(repulsive, position, destination, guidance, attractive, commanded_velocity)
         seen_w, seen_rates = observe(strategy, state, x_aw)
-        reference(step == 0, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
-                  gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
-        nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
-                       nominal, parts)
+        memory, logged = control(controller, step == 0, state, seen_w, seen_rates, filter_state, trig, q_matrix,
+                                 vehicle, gains, h, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory,
+                                 omega_memory, tau_beta, tau_c, nominal, parts, memory, flags)
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
         lower, upper = reachable(strategy, (motor_speeds[0], motor_speeds[1], motor_speeds[2], motor_speeds[3]),
                                  vehicle, h)
@@ -268,6 +277,7 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
         if motors:  # the propellers move towards the command over the first substep
             lag(motor_speeds, target_speeds, squared_now, vehicle, substep)
         deliver(settings.saturation, nominal, squared_now, vehicle, delivered)
+        flags = saturation_feedback(controller, settings.saturation, nominal, delivered, flags)
         block_row = (step % WIND_BLOCK) * settings.substeps  # the wind, tabulated a block of steps at a time
         if block_row == 0:
             tabulate_wind(step, h, settings.substeps, wind_table, wind_series, wind_block)
@@ -281,6 +291,8 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
         if logging and (step % settings.log_every == 0 or termination != RUNNING):  # and the last step
             log_row(log, rows, time, state, wrenches, parts, residual, squared, filter_state, desired, velocities,
                     n_points, n_inside, wind, distance, gap)
+            for i in range(len(logged)):
+                log[rows, C_CONTROLLER + i] = logged[i]
             rows += 1
         if termination != RUNNING:
             break
@@ -297,6 +309,10 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     for i in range(4):
         integers[C_REGION + i] = region[i]
         floats[F_X_AW + i] = x_aw[i]
+    for i in range(CONTROLLER_INTEGERS):
+        integers[C_FLAGS + i] = flags[i]
+    for i in range(CONTROLLER_FLOATS):
+        floats[F_CONTROLLER + i] = memory[i]
     integers[C_TERMINATION] = termination
     floats[F_PATH], floats[F_TIME], floats[F_DISTANCE] = path_length, time, distance
     return termination

@@ -49,6 +49,11 @@ COLUMNS: tuple[str, ...] = (
     + ("U_rep", "V_rep", "W_rep", "U_attr", "V_attr", "W_attr", "U_c", "V_c", "W_c")
     + ("sensed_points", "points_in_outer_ellipsoid")
     + ("wind_x", "wind_y", "wind_z", "distance_to_goal", "clearance")
+    # PX4's cascade (controller = "px4"; zero for the paper's controller): 1 where the saturation
+    # flags froze the rate integrator of body axis x, y, z this step, or the vertical velocity
+    # integrator was frozen; the rate integrators after the step (normalised torque).
+    + ("px4_rate_frozen_x", "px4_rate_frozen_y", "px4_rate_frozen_z", "px4_vertical_frozen")
+    + ("px4_rate_integral_x", "px4_rate_integral_y", "px4_rate_integral_z")
 )
 _COL = {name: i for i, name in enumerate(COLUMNS)}
 N_COLUMNS = len(COLUMNS)
@@ -70,6 +75,9 @@ C_POINTS = _COL["sensed_points"]
 C_WIND = _COL["wind_x"]
 C_DISTANCE = _COL["distance_to_goal"]
 C_CLEARANCE = _COL["clearance"]
+C_CONTROLLER = _COL["px4_rate_frozen_x"]
+#: Columns the controller writes from :data:`C_CONTROLLER` on (:mod:`quadawc.sim.controllers`).
+CONTROLLER_COLUMNS = N_COLUMNS - C_CONTROLLER
 
 #: Summary metrics the kernel computes for every run, logged or not (SI units).
 METRICS: tuple[str, ...] = (

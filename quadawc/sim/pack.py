@@ -20,6 +20,7 @@ from quadawc.model.sensor import rays_per_azimuth
 from quadawc.model.wind import encode_wind
 from quadawc.model.world import encode_world
 from quadawc.scenario.scenario import Scenario
+from quadawc.sim.controllers import PaperController, Px4Controller, controller_marker
 from quadawc.sim.layout import N_COLUMNS
 from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dispatch import family
@@ -45,6 +46,8 @@ class SimulationParams(NamedTuple):
     seed: int
     rays_per_azimuth: int  # the sensor's rays of one azimuth (quadawc.model.sensor.rays_per_azimuth)
     ground_z: float  # m, the ground plane's z in I (k down); inf for none
+    # The nominal controller's marker (quadawc.sim.controllers): its type selects the compiled controller.
+    controller: PaperController | Px4Controller
 
 
 def max_steps(simulation) -> int:
@@ -62,7 +65,7 @@ def _settings(scenario: Scenario, log_every: int) -> SimulationParams:
         scenario.saturation,
         float(scenario.sensor.range_m),
         float(scenario.sensor.range_noise_std_m), int(scenario.sensor.seed), rays_per_azimuth(scenario.sensor),
-        math.inf if scenario.ground_z_m is None else float(scenario.ground_z_m),
+        math.inf if scenario.ground_z_m is None else float(scenario.ground_z_m), controller_marker(scenario),
     )
 
 

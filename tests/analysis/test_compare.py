@@ -27,6 +27,18 @@ def test_an_entry_names_a_strategy_and_the_awcs_reading():
     assert {"paper-static:box", "paper-static:propeller:designed", "clip", "px4"} <= set(DEFAULT_ENTRIES)
 
 
+def test_an_entry_names_the_controller():
+    base = paper(3)
+    cascade = _with_strategy(base, "px4:px4-cascade")
+    assert (cascade.strategy, cascade.controller, cascade.controller_options.saturation_freeze) == ("px4", "px4", True)
+    free = _with_strategy(base, "px4:no-freeze:px4-cascade")
+    assert free.controller == "px4"
+    assert (free.controller_options.saturation_freeze, free.controller_options.velocity_anti_windup) == (False, False)
+    assert _with_strategy(cascade, "paper-static:paper-controller").controller == "paper"
+    assert _with_strategy(cascade, "px4").controller == "px4"  # without an option: the scenario's own
+    assert {"paper-static", "px4", "px4:px4-cascade", "px4:px4-cascade:no-freeze"} <= set(DEFAULT_ENTRIES)
+
+
 def test_compared_flights_are_the_flights_of_simulate():
     base = paper(3, duration_s=2.0)
     results = compare_strategies(base, ["clip", "paper-static:propeller"])
