@@ -54,6 +54,7 @@ class Limits:
     dask_timeout_s = 3600.0  # the longest a sweep waits for a Dask scheduler to answer (s)
     awc_gain = 1000.0  # K_A, K_a above it: the exact loop's rounding residual exceeds 1e-7 N (paper's mission)
     awc_residual_n = 1e-6  # the exact loop's residual (N, N m) above which a flight warns that it was not solved
+    video_frames = 18_000  # a replay's frames, ~30 ms each to draw and encode: 10 min of 30 fps video, ~9 min of CPU
 
 
 LIMITS = Limits()

@@ -88,9 +88,12 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     if args.speed <= 0 or not args.speed < float("inf"):
         raise ValueError(f"--speed: expected a positive number, got {args.speed!r}")
     from quadawc.plots.flight import load_flights
+    from quadawc.plots.replay import frame_count
 
     items = load_flights(args.result)
+    frame_count(items, out, args.speed, args.fps, names=("--speed", "--fps"), where=args.result)  # before drawing
     print("wrote " + _animate(items, out, speed=args.speed, fps=args.fps, progress=not args.quiet))
+
     return 0
 
 

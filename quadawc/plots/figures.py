@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from quadawc.model.world import Box, Cylinder, Sphere
+from quadawc.model.world import BOX, SPHERE, Box, Cylinder, Sphere, encode_world
 
 __all__ = [
     "CASE_COLORS",
@@ -36,12 +36,22 @@ __all__ = [
     "plot_gust_sweep",
     "plot_largest_gust",
     "draw_obstacle",
+    "draw_obstacles",
+    "obstacles_near",
+    "MOST_OBSTACLES_3D",
 ]
 
 #: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red (box
 #: reading of the AWC's deadzone) or purple (propeller reading).
 CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728", "3-propeller": "#9467bd"}
 _PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
+#: The most obstacles drawn in 3-D (the figures, the replays, the viewer page): those nearest the
+#: flown path. Each is a surface of 6 to 420 polygons that Matplotlib sorts and draws at every
+#: draw (before this cap, 1000 obstacles took ``quadawc run``'s figures 12 s and 540 MB, and
+#: 10,000 did not fit in 2.4 GB).
+MOST_OBSTACLES_3D = 200
+#: The largest obstacle extent and coordinate drawn (m): a solid beyond it is left out of drawings.
+DRAWN_M = 1e6
 
 #: The rcParams every figure of this module is drawn with (inside ``matplotlib.rc_context``).
 STYLE = {
@@ -75,7 +85,8 @@ def _plottable(result):
     import dataclasses
 
     state = result.data[:, 1:13]
-    sane = np.all(np.isfinite(state) & (np.abs(state) < 1e6), axis=1)
+    with np.errstate(invalid="ignore"):
+        sane = np.all(np.isfinite(state) & (np.abs(state) < 1e6), axis=1)
     bad = np.flatnonzero(~sane)
     if bad.size == 0:
         return result
@@ -105,6 +116,66 @@ def _shade_wind(ax, result) -> None:
         start, end = getattr(model, "start_s", None), getattr(model, "end_s", None)
         if start is not None and end is not None and start < result.duration_s:
             ax.axvspan(start, min(end, result.duration_s), color="0.85", alpha=0.5, lw=0, zorder=0)
+
+
+def bounding_spheres(world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (n, 3) and radii (n,) (m) of spheres holding each obstacle of an encoded ``world`` (n, 8)."""
+    kind = world[:, 0]
+    centres = world[:, 1:4].copy()
+    with np.errstate(all="ignore"):  # absurd sizes become inf: such obstacles are not drawn
+        radii = np.where(kind == SPHERE, world[:, 4], 0.0)
+        radii = np.where(kind == BOX, np.sqrt(np.sum(world[:, 4:7] ** 2, axis=1)), radii)
+        cylinder = ~np.isin(kind, (SPHERE, BOX))
+        centres[cylinder, 2] = 0.5 * (world[cylinder, 5] + world[cylinder, 6])
+        radii = np.where(cylinder, np.hypot(world[:, 4], 0.5 * (world[:, 6] - world[:, 5])), radii)
+    return centres, radii
+
+
+def obstacles_near(obstacles, points, most: int | None = MOST_OBSTACLES_3D,
+                   within_m: float | None = None) -> tuple[tuple, int]:
+    """The obstacles to draw: at most ``most``, those nearest the ``points`` (m, the flown paths), in their order.
+
+    The distance is from the points to each obstacle's bounding sphere (a lower bound of the
+    true one). Obstacles larger than :data:`DRAWN_M`, or placed beyond it, are left out; with
+    ``within_m``, so are those whose bounding sphere comes no closer than that to any point.
+    Returns the obstacles kept and how many there are in all.
+    """
+    from scipy.spatial import cKDTree
+
+    obstacles = tuple(obstacles)
+    if not obstacles:
+        return (), 0
+    centres, radii = bounding_spheres(encode_world(obstacles))
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    with np.errstate(invalid="ignore"):
+        points = points[np.all(np.isfinite(points) & (np.abs(points) < DRAWN_M), axis=1)]
+        drawable = np.all(np.isfinite(centres) & (np.abs(centres) < DRAWN_M), axis=1) & (radii < DRAWN_M)
+    distance = np.full(len(obstacles), np.inf)
+    if len(points):
+        step = max(len(points) // 2000, 1)  # a tree of 2000 points at most, and how far the rest lie from it
+        tree = cKDTree(points[::step])
+        slack = float(np.max(tree.query(points)[0])) if step > 1 else 0.0
+        distance[drawable] = tree.query(centres[drawable])[0] - radii[drawable] - slack
+    else:
+        distance[drawable] = 0.0
+    keep = np.flatnonzero(drawable & (distance <= (np.inf if within_m is None else within_m)))
+    if most is not None and len(keep) > most:
+        keep = np.sort(keep[np.argsort(distance[keep], kind="stable")[:most]])
+    return tuple(obstacles[i] for i in keep), len(obstacles)
+
+
+def obstacles_note(drawn: int, total: int) -> str:
+    """'' when every obstacle is drawn, else "obstacles: DRAWN of TOTAL drawn (nearest the path)"."""
+    return "" if drawn == total else f"obstacles: {drawn} of {total} drawn (nearest the path)"
+
+
+def draw_obstacles(ax, obstacles, points) -> str:
+    """Draw into 3-D ``ax`` the obstacles nearest ``points`` (:func:`obstacles_near`); returns
+    :func:`obstacles_note` of how many of how many are drawn."""
+    chosen, total = obstacles_near(obstacles, points)
+    for obstacle in chosen:
+        draw_obstacle(ax, obstacle)
+    return obstacles_note(len(chosen), total)
 
 
 def draw_obstacle(ax, obstacle) -> None:
@@ -157,15 +228,17 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
     ax = fig.add_subplot(projection="3d")
     results = [_plottable(r) for r in results]
     scenario = results[0].scenario
-    for obstacle in scenario.obstacles:
-        draw_obstacle(ax, obstacle)
+    start, goal = np.array(scenario.start_m), np.array(scenario.destination_m)
+    note = draw_obstacles(ax, scenario.obstacles, np.concatenate([r.positions for r in results]
+                                                                 + [start[None], goal[None]]))
+    if note:
+        ax.text2D(0.01, 0.01, note, transform=ax.transAxes, fontsize=8, color="0.3")
     for i, (result, label) in enumerate(zip(results, labels)):
         p = result.positions
         ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=_color(result, i), lw=2,
                 label=f"{literal(label)}: {result.path_length_m:.2f} m, {result.termination.label}")
         if not result.reached:
             ax.scatter(*p[-1, :2], -p[-1, 2], color=_color(result, i), marker="x", s=60)
-    start, goal = np.array(scenario.start_m), np.array(scenario.destination_m)
     ax.scatter(*start[:2], -start[2], color="k", s=50, marker="o", label="start")
     ax.scatter(*goal[:2], -goal[2], color="gold", edgecolor="k", s=120, marker="*", label="destination")
     ax.set_xlabel("x (m)")
@@ -291,19 +364,13 @@ def _axes(ax, figsize):
 @_styled
 def plot_top_view(scenario, path: str | Path | None = None, results: Sequence = (), labels: Sequence[str] = (),
                   title: str = "", ax=None) -> Figure:
-    """Top view (x-y) of a scenario's obstacles, start and destination, with optional paths."""
-    from matplotlib.patches import Circle, Rectangle
+    """Top view (x-y) of a scenario's obstacles, start and destination, with optional paths.
 
+    The obstacles are drawn as two collections (discs, rectangles) built at once, cheap
+    whatever their number; those larger than :data:`DRAWN_M`, or placed beyond it, are left out.
+    """
     fig, ax, own = _axes(ax, (5, 4.2))
-    for obstacle in scenario.obstacles:
-        style = dict(facecolor="0.6", edgecolor="0.3", alpha=0.6)
-        if isinstance(obstacle, Cylinder):
-            ax.add_patch(Circle(obstacle.center_m, obstacle.radius_m, **style))
-        elif isinstance(obstacle, Sphere):
-            ax.add_patch(Circle(obstacle.center_m[:2], obstacle.radius_m, **style))
-        elif isinstance(obstacle, Box):
-            (cx, cy, _), (sx, sy, _) = obstacle.center_m, obstacle.size_m
-            ax.add_patch(Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, **style))
+    _footprints(ax, scenario.obstacles)
     start, goal = scenario.start_m, scenario.destination_m
     ax.plot([start[0], goal[0]], [start[1], goal[1]], color="0.5", ls=":", lw=1)
     for i, (result, label) in enumerate(zip(results, labels)):
@@ -321,8 +388,38 @@ def plot_top_view(scenario, path: str | Path | None = None, results: Sequence = 
     return fig
 
 
+def _footprints(ax, obstacles) -> None:
+    """The obstacles' footprints in the x-y plane: discs (spheres, cylinders) and rectangles (boxes)."""
+    from matplotlib.collections import EllipseCollection, PolyCollection
+
+    if not obstacles:
+        return
+    world = encode_world(obstacles)
+    with np.errstate(invalid="ignore"):
+        world = world[np.all(np.isfinite(world) & (np.abs(world) < DRAWN_M), axis=1)]
+    style = dict(facecolor="0.6", edgecolor="0.3", alpha=0.6, linewidth=0.8)
+    corners = []
+    discs = world[world[:, 0] != BOX]
+    if len(discs):
+        diameters = 2 * discs[:, 4]
+        ax.add_collection(EllipseCollection(diameters, diameters, np.zeros(len(discs)), units="xy",
+                                            offsets=discs[:, 1:3], offset_transform=ax.transData, **style),
+                          autolim=False)
+        corners += [discs[:, 1:3] - discs[:, 4:5], discs[:, 1:3] + discs[:, 4:5]]
+    boxes = world[world[:, 0] == BOX]
+    if len(boxes):
+        low, high = boxes[:, 1:3] - boxes[:, 4:6], boxes[:, 1:3] + boxes[:, 4:6]
+        quads = np.stack([low, np.stack([high[:, 0], low[:, 1]], 1), high, np.stack([low[:, 0], high[:, 1]], 1)], 1)
+        ax.add_collection(PolyCollection(quads, **style), autolim=False)
+        corners += [low, high]
+    if corners:
+        ax.update_datalim(np.concatenate(corners))
+        ax.autoscale_view()
+
+
 @_styled
-def plot_strategy_trajectories(results: dict, path: str | Path | None = None, title: str = "") -> Figure:
+def plot_strategy_trajectories(
+results: dict, path: str | Path | None = None, title: str = "") -> Figure:
     """Top view and altitude of every strategy's flight, overlaid."""
     names = list(results)
     first = next(iter(results.values()))
@@ -333,7 +430,7 @@ def plot_strategy_trajectories(results: dict, path: str | Path | None = None, ti
         r = _plottable(results[name])
         p = r.positions
         style = dict(color=f"C{i}", lw=1.5)
-        top.plot(p[:, 0], p[:, 1], label=f"{name} ({r.termination.label})", **style)
+        top.plot(p[:, 0], p[:, 1], label=f"{literal(name)} ({r.termination.label})", **style)
         if not r.reached:
             top.scatter(p[-1, 0], p[-1, 1], color=f"C{i}", marker="x", s=50, zorder=6)
         side.plot(r.time, -p[:, 2], **style)

@@ -23,6 +23,7 @@ a warning says so).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import warnings
@@ -49,6 +50,11 @@ _OBSTACLE_KINDS = {name: kind for kind, name in _OBSTACLE_TYPES.items()}
 _WIND_TYPES = {"RectangularGust": "rectangular_gust", "ConstantWind": "constant",
                "OneMinusCosineGust": "one_minus_cosine", "DrydenTurbulence": "dryden"}
 _TIME_SERIES = (".parquet", ".csv")
+#: The largest position (m) or angle (rad) drawn: beyond it a run has diverged (as the static figures cut it).
+_SANE_M = 1e6
+#: The largest time drawn (s, 32 years): a row beyond it is cut off as a blow-up is.
+_SANE_S = 1e9
+
 #: Colours of successive flights (the paper's cases keep those of Figure 6: see :func:`_case_color`).
 FLIGHT_COLORS = ("#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 _CASE_COLORS = {(1, None): "#2ca02c", (2, None): "#1f77b4", (3, "box"): "#d62728", (3, "propeller"): "#9467bd"}
@@ -109,8 +115,12 @@ def scene_path(time_series: str | Path) -> Path:
 def write_scene(result, path: str | Path, label: str | None = None) -> Path:
     """Write ``result``'s scene (:func:`scene_dict`, with its summary) as JSON to ``path``."""
     path = Path(path)
-    path.write_text(json.dumps(scene_dict(result.scenario, result.summary(), label), indent=1) + "\n")
+    scene = scene_dict(result.scenario, result.summary(), label)
+    # Indented for a reader; a world of thousands of obstacles compact (json's fast encoder: 100,000 in 0.3 s, not 3 s).
+    indent = 1 if len(scene["obstacles"]) <= 1000 else None
+    path.write_text(json.dumps(scene, indent=indent) + "\n")
     return path
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,14 +188,29 @@ class Flight:
     def termination(self) -> str:
         return str(self.summary.get("termination", "ended"))
 
-    @property
+    @functools.cached_property
     def obstacles(self) -> tuple:
-        """The scene's solids as :mod:`quadawc.model.world` objects."""
+        """The scene's solids as :mod:`quadawc.model.world` objects (built once)."""
         out = []
-        for entry in self.scene.get("obstacles", ()):
-            entry = dict(entry)
-            out.append(_OBSTACLE_KINDS[entry.pop("type")](**entry))
+        for i, entry in enumerate(self.scene.get("obstacles", ())):
+            try:
+                entry = dict(entry)
+                out.append(_OBSTACLE_KINDS[entry.pop("type")](**entry))
+            except (KeyError, TypeError, ValueError) as error:
+                raise ValueError(f"{self.label}: its scene's obstacles[{i}]: not a sphere, box or cylinder "
+                                 f"({type(error).__name__}: {str(error)[:120]})") from None
         return tuple(out)
+
+    @functools.cached_property
+    def _scanned_world(self) -> np.ndarray:
+        """The encoded obstacles that a scan from the path can hit: those within the sensor's range of it."""
+        from quadawc.plots.figures import obstacles_near
+
+        sensor = self._sensor()
+        if sensor is None or not self.obstacles:
+            return encode_world(())
+        near, _ = obstacles_near(self.obstacles, self.positions, most=None, within_m=float(sensor.range_m))
+        return encode_world(near)
 
     @property
     def gust_intervals(self) -> list[tuple[float, float]]:
@@ -223,8 +248,8 @@ class Flight:
         where they were.
         """
         sensor = self._sensor()
-        obstacles = self.obstacles
-        if sensor is None or not obstacles:
+        world = self._scanned_world
+        if sensor is None or not len(world):
             return np.empty((0, 3))
         centre, _ = self.frame(row)
         state = self.data[row]
@@ -234,7 +259,8 @@ class Flight:
         n_rays = directions.shape[1]
         out = np.empty((n_rays, 3))
         n = scan(centre, rotation, directions, rays_per_azimuth(sensor), sensor.range_m, 0.0,
-                 encode_world(obstacles), np.ones(1, dtype=np.int64), np.empty((SCAN_WORK_ROWS, n_rays)), out)
+                 world, np.ones(1, dtype=np.int64), np.empty((SCAN_WORK_ROWS, n_rays)), out)
+
         return centre + out[:n] @ rotation
 
     def _sensor(self) -> Sensor | None:
@@ -249,21 +275,37 @@ def _case_color(scene: dict, index: int) -> str:
     return _CASE_COLORS.get(key, FLIGHT_COLORS[index % len(FLIGHT_COLORS)])
 
 
-def _sane_rows(data: np.ndarray, columns: Sequence[str]) -> np.ndarray:
-    """``data`` up to the last row whose state is finite and of sane size (as the static figures cut it)."""
+def _sane_rows(data: np.ndarray, columns: Sequence[str], where: str) -> np.ndarray:
+    """``data`` up to the last row whose time is finite and whose state is finite and of sane size.
+
+    A diverged run's blow-up is cut off, as the static figures cut it. ``where`` (a file, a
+    label) names the flight in the ValueError raised when not even the first row is sane or
+    when the time goes backwards: there is nothing to draw then.
+    """
     names = ("x", "y", "z", "phi", "theta", "psi")
     index = [columns.index(n) for n in names if n in columns]
     state = data[:, index]
-    sane = np.all(np.isfinite(state) & (np.abs(state) < 1e6), axis=1)
+    time = data[:, columns.index("time")] if "time" in columns else np.zeros(len(data))
+    with np.errstate(invalid="ignore"):
+        sane = np.all(np.isfinite(state) & (np.abs(state) < _SANE_M), axis=1) & (np.abs(time) < _SANE_S)
     bad = np.flatnonzero(~sane)
-    return data if bad.size == 0 else data[: max(int(bad[0]), 1)]
+    if bad.size and bad[0] == 0:
+        raise ValueError(f"{where}: its first row has no finite state of sane size (x, y, z, phi, theta, psi "
+                         f"below {_SANE_M:g} in size, time below {_SANE_S:g} s): nothing to draw")
+    data = data if bad.size == 0 else data[: int(bad[0])]
+    back = np.flatnonzero(np.diff(time[: len(data)]) < 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise ValueError(f"{where}: time goes back at row {k} ({time[k - 1]:g} s, then {time[k]:g} s): "
+                         "expected one flight's time series")
+    return data
 
 
 def _from_result(result, label: str | None, index: int) -> Flight:
     scene = scene_dict(result.scenario, result.summary(), label)
     if len(result.data) == 0:
         raise ValueError(f"{scene['label']}: the result has no time series (flown with log='summary')")
-    return Flight(scene["label"], _sane_rows(result.data, result.columns), tuple(result.columns), scene,
+    return Flight(scene["label"], _sane_rows(result.data, result.columns, scene["label"]), tuple(result.columns), scene,
                   _case_color(scene, index))
 
 
@@ -327,9 +369,13 @@ def _read_flight(path: Path, index: int) -> Flight:
     if missing or len(frame) == 0:
         raise ValueError(f"{path}: not a quadawc time series (" + (f"no column {', '.join(missing)})" if missing
                                                                     else "no rows)"))
-    scene = _read_scene(path)
     columns = tuple(str(c) for c in frame.columns)
-    data = _sane_rows(frame.to_numpy(dtype=float), columns)
+    try:
+        values = frame.to_numpy(dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: not a time series of numbers ({type(error).__name__}: {str(error)[:120]})") from None
+    data = _sane_rows(values, columns, str(path))  # before the scene: an unusable file is one error, no warning
+    scene = _read_scene(path)
     return Flight(scene["label"], data, columns, scene, _case_color(scene, index))
 
 

@@ -29,8 +29,9 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from quadawc.plots.figures import STYLE, cube_limits, draw_obstacle, literal
+from quadawc.plots.figures import STYLE, cube_limits, draw_obstacles, literal
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
+from quadawc.validate import LIMITS, within
 
 __all__ = ["animate", "Animation", "VIDEO_SUFFIXES"]
 
@@ -42,6 +43,10 @@ VEHICLE_SCALE = 3.0
 _PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
 _CLOSENESS = matplotlib.colormaps["plasma"]
 _MOST_PANEL_SAMPLES = 1500
+#: The most memory the frames of a GIF may take (bytes): Pillow holds every frame, as RGB, until
+#: it writes the file (a 960 x 720 frame, one flight at dpi 100, is 2.1 MB: about 770 frames).
+#: An MP4 streams its frames to ffmpeg: :attr:`~quadawc.validate.Limits.video_frames` bounds them.
+GIF_MEMORY_BYTES = 1.5 * 1024**3
 
 
 @dataclass(frozen=True)
@@ -64,15 +69,46 @@ class Animation:
         return self.path.stat().st_size
 
 
-def _check(path: Path, speed: float, fps: float | None) -> float:
+def _check(path: Path, speed: float, fps: float | None, dpi: int = 100, names=("speed", "fps")) -> float:
     if path.suffix.lower() not in VIDEO_SUFFIXES:
         raise ValueError(f"{path}: expected a .mp4 or .gif file name")
-    if not (isinstance(speed, (int, float)) and 0 < speed < float("inf")):
-        raise ValueError(f"speed: expected a positive number, got {speed!r}")
+    if isinstance(speed, bool) or not (isinstance(speed, (int, float)) and 0 < speed < float("inf")):
+        raise ValueError(f"{names[0]}: expected a positive number, got {speed!r}")
     fps = DEFAULT_FPS[path.suffix.lower()] if fps is None else fps
-    if not (isinstance(fps, (int, float)) and 1 <= fps <= 120):
-        raise ValueError(f"fps: expected a number from 1 to 120, got {fps!r}")
+    if isinstance(fps, bool) or not (isinstance(fps, (int, float)) and 1 <= fps <= 120):
+        raise ValueError(f"{names[1]}: expected a number from 1 to 120, got {fps!r}")
+    if isinstance(dpi, bool) or not (isinstance(dpi, int) and 10 <= dpi <= 300):
+        raise ValueError(f"dpi: expected an integer from 10 to 300, got {dpi!r}")
     return float(fps)
+
+
+def _frame_pixels(n_flights: int, dpi: int) -> tuple[int, int]:
+    """Width and height (pixels) of a frame of ``n_flights`` side by side (even: H.264 in yuv420p needs them)."""
+    return 2 * round((6.4 + 3.2 * n_flights) * dpi / 2), 2 * round(7.2 * dpi / 2)
+
+
+def frame_count(items: list[Flight], path: str | Path, speed: float = 1.0, fps: float | None = None, dpi: int = 100,
+                names: tuple[str, str] = ("speed", "fps"), where: str = "") -> int:
+    """How many frames :func:`animate` writes, round(T fps / speed), checked before any is drawn.
+
+    Raises a one-line ValueError, naming ``names`` (the options) and ``where`` (the input), when
+    the count exceeds :attr:`~quadawc.validate.Limits.video_frames` (an MP4's render time) or,
+    for a GIF, when its frames would take more than :data:`GIF_MEMORY_BYTES` of memory.
+    """
+    path = Path(path)
+    fps = _check(path, speed, fps, dpi, names)
+    end = max(f.duration_s for f in items)
+    count = end * fps / speed  # a float: inf for a subnormal speed, never an int of 1e300 digits
+    prefix = f"{where}: " if where else ""
+    flown = f"frames for the {end:.3g} s flown at {names[0]} {speed:g} and {names[1]} {fps:g}"
+    fix = f"raise {names[0]} or lower {names[1]}"
+    within(f"{prefix}{names[0]}, {names[1]}", count, LIMITS.video_frames, flown, fix)
+    if path.suffix.lower() == ".gif":
+        width, height = _frame_pixels(len(items), dpi)
+        within(f"{prefix}{names[0]}, {names[1]}", count, GIF_MEMORY_BYTES // (3 * width * height),
+               flown + f" (a GIF holds every {width} x {height} frame in memory, "
+                       f"{GIF_MEMORY_BYTES / 1024**3:g} GB at most)", fix + ", or write an .mp4")
+    return max(int(round(count)), 2)
 
 
 def animate(results, path: str | Path, *, speed: float = 1.0, fps: float | None = None, dpi: int = 100,
@@ -104,11 +140,11 @@ def animate(results, path: str | Path, *, speed: float = 1.0, fps: float | None 
     Animation
     """
     path = Path(path)
-    fps = _check(path, speed, fps)
+    fps = _check(path, speed, fps, dpi)
     items = as_flights(results, labels)
     start = time.perf_counter()
     end = max(f.duration_s for f in items)
-    count = max(int(round(end * fps / speed)), 2)
+    count = frame_count(items, path, speed, fps, dpi)
     times = frame_times(items, count)
     with matplotlib.rc_context({**STYLE, "animation.ffmpeg_path": _ffmpeg()}):
         replay = _Replay(items, times, dpi, sensed_points, speed)
@@ -165,9 +201,7 @@ class _Replay:
 
         self.flights, self.times, self.sensed, self.speed = items, times, sensed, speed
         n = len(items)
-        width = 6.4 + 3.2 * n
-        # Even pixel sizes: H.264 in yuv420p needs them.
-        width, height = (2 * round(v * dpi / 2) / dpi for v in (width, 7.2))
+        width, height = (v / dpi for v in _frame_pixels(n, dpi))
         self.figure = figure = Figure(figsize=(width, height), dpi=dpi)
         FigureCanvasAgg(figure)
         grid = figure.add_gridspec(4, 1 + n, width_ratios=[max(2.0, 0.8 * n)] + [1.0] * n, left=0.01, right=0.985, top=0.93,
@@ -241,23 +275,25 @@ class _Replay:
         _robust_ylim(ax, [flight.column(n)[rows] for n in ("dz_thrust", "dz_tau1", "dz_tau2", "dz_tau3")])
         end = max(f.duration_s for f in self.flights)
         for a in axes:
-            a.set_xlim(0, end)
+            a.set_xlim(0, end if end > 0 else 1.0)  # a flight of one sample: a 1 s axis, not a singular one
             a.tick_params(labelsize=7)
 
     def _scene(self) -> None:
         ax = self.ax3d
         first = self.flights[0]
-        for obstacle in first.obstacles:
-            draw_obstacle(ax, obstacle)
         start, goal = first.scene.get("start_m"), first.scene.get("destination_m")
         points = [f.positions for f in self.flights]
         if start is not None:
             ax.scatter(start[0], start[1], -start[2], color="k", s=30, marker="o")
-            points.append(np.array([start]))
+            points.append(np.array([start], dtype=float))
         if goal is not None:
             ax.scatter(goal[0], goal[1], -goal[2], color="gold", edgecolor="k", s=110, marker="*")
-            points.append(np.array([goal]))
+            points.append(np.array([goal], dtype=float))
+        note = draw_obstacles(ax, first.obstacles, np.concatenate(points))
+        if note:
+            ax.text2D(0.02, 0.02, note, transform=ax.transAxes, fontsize=7, color="0.3")
         span = cube_limits(ax, np.concatenate(points))
+
         ax.set_box_aspect((1, 1, 1))
         ax.view_init(elev=28, azim=-115)
         ax.set_xlabel("x (m)", fontsize=8)

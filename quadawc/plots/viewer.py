@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from quadawc.model.world import Box, Cylinder, Sphere
+from quadawc.plots.figures import obstacles_near, obstacles_note
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
 
 __all__ = ["view", "ViewPage", "PANELS"]
@@ -50,6 +51,22 @@ class ViewPage:
     bytes: int
     frames: int
     flights: int
+
+
+#: What JSON inside an inline <script> must not hold as it is: "</script>" (or "<!--") would end or
+#: change the script early, whatever string carried it (a run's name, a label, a file name).
+_SCRIPT_UNSAFE = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
+
+
+def script_json(value) -> str:
+    """``value`` as JSON that is safe inside an inline ``<script>`` element (``<``, ``>``, ``&`` as ``\\u003c``...).
+
+    The escapes are JSON's own: the script reads back the very same strings.
+    """
+    text = json.dumps(value)
+    for unsafe, safe in _SCRIPT_UNSAFE.items():
+        text = text.replace(unsafe, safe)
+    return text
 
 
 def _round(values, digits: int = 4) -> list:
@@ -97,7 +114,7 @@ def view(results, path: str | Path, *, labels=None, max_frames: int = 120, max_s
                         vertical_spacing=0.035, shared_xaxes=True,
                         specs=[[{"type": "scene", "rowspan": rows}, {"type": "xy"}]] + [[None, {"type": "xy"}]] * (rows - 1),
                         subplot_titles=[""] + [p[0] for p in PANELS])
-    _obstacles(fig, items[0])
+    drawn = _obstacles(fig, items[0], items)
     ranges = [[math.inf, -math.inf] for _ in PANELS]
     for flight in items:
         _static(fig, flight, max_samples, ranges)
@@ -129,32 +146,44 @@ def view(results, path: str | Path, *, labels=None, max_frames: int = 120, max_s
     _controls(fig, times, step_ms)
     _layout(fig, items, end, title)
     info = {"div": _DIV, "vehicle": animated, "cursors": cursors, "frames": len(times),
-            "times": _round(times, 4)}
+            "times": _round(times, 4), "obstacles": list(drawn)}
     body = fig.to_html(include_plotlyjs=True, full_html=False, div_id=_DIV, auto_play=False,
                        config={"displaylogo": False, "responsive": True, "scrollZoom": True})
-    page = _page(title, body, items, info, len(times), max_samples)
+    page = _page(title, body, items, info, len(times), max_samples, obstacles_note(*drawn))
     size = len(page.encode())
     page = page.replace("@@SIZE@@", f"{size / 1e6:.1f} MB")
     path.write_text(page, encoding="utf-8")
     return ViewPage(path, path.stat().st_size, len(times), len(items))
 
 
-def _obstacles(fig, flight: Flight) -> None:
-    """The solids as light grey meshes."""
+def _obstacles(fig, flight: Flight, items: list[Flight]) -> tuple[int, int]:
+    """The solids nearest the paths (at most :data:`~quadawc.plots.figures.MOST_OBSTACLES_3D`) as one light
+    grey mesh; returns how many of how many are drawn."""
     import plotly.graph_objects as go
 
-    for obstacle in flight.obstacles:
-        x, y, z, i, j, k = _mesh(obstacle)
-        fig.add_trace(go.Mesh3d(x=_round(x, 3), y=_round(y, 3), z=_round(-np.asarray(z), 3), i=i, j=j, k=k,
-                                color="#999999", opacity=0.35, hoverinfo="skip", showlegend=False,
-                                name="obstacle", flatshading=True), row=1, col=1)
     start, goal = flight.scene.get("start_m"), flight.scene.get("destination_m")
+    points = [f.positions for f in items] + [np.array([p], dtype=float) for p in (start, goal) if p is not None]
+    chosen, total = obstacles_near(flight.obstacles, np.concatenate(points))
+    if chosen:
+        x, y, z, i, j, k = [], [], [], [], [], []
+        for obstacle in chosen:
+            xo, yo, zo, io, jo, ko = _mesh(obstacle)
+            base = sum(len(v) for v in x)
+            x.append(xo), y.append(yo), z.append(zo)
+            i += [base + v for v in io]
+            j += [base + v for v in jo]
+            k += [base + v for v in ko]
+        fig.add_trace(go.Mesh3d(x=_round(np.concatenate(x), 3), y=_round(np.concatenate(y), 3),
+                                z=_round(-np.concatenate(z), 3), i=i, j=j, k=k, color="#999999", opacity=0.35,
+                                hoverinfo="skip", showlegend=False, name="obstacles", flatshading=True),
+                      row=1, col=1)
     for point, name, symbol, color in ((start, "start", "circle", "black"), (goal, "destination", "diamond", "gold")):
         if point is not None:
             fig.add_trace(go.Scatter3d(x=[point[0]], y=[point[1]], z=[-point[2]], mode="markers", name=name,
                                        marker=dict(size=6, symbol=symbol, color=color, line=dict(color="black",
                                                                                                   width=1))),
                           row=1, col=1)
+    return len(chosen), total
 
 
 def _mesh(obstacle):
@@ -308,7 +337,7 @@ def _layout(fig, items: list[Flight], end: float, title: str) -> None:
     fig.update_annotations(font_size=11)
 
 
-def _page(title: str, body: str, items: list[Flight], info: dict, frames: int, most: int) -> str:
+def _page(title: str, body: str, items: list[Flight], info: dict, frames: int, most: int, note: str = "") -> str:
     """The whole page: heading, the plot, each run's summary table and a note on decimation and size."""
     def number(value, digits: int) -> str:
         return "" if value is None or not isinstance(value, (int, float)) or not math.isfinite(value) \
@@ -326,7 +355,9 @@ def _page(title: str, body: str, items: list[Flight], info: dict, frames: int, m
             f"{min(len(f.data), most)} of {len(f.data)}")) + "</tr>")
     head = ("flight", "termination", "ended at (s)", "path length (m)", "time saturated (s)",
             "max commanded speed (rad/s)", "max delivered speed (rad/s)", "min clearance (m)", "samples plotted")
-    table = ("<table id='summary'><thead><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr></thead><tbody>"
+    note = f" {html.escape(note[:1].upper() + note[1:])}." if note else ""  # "Obstacles: 200 of 1000 drawn (...)."
+    table = ("<table id='summary'><thead><tr>"
+ + "".join(f"<th>{h}</th>" for h in head) + "</tr></thead><tbody>"
              + "".join(rows) + "</tbody></table>")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
@@ -343,8 +374,9 @@ p.note {{ font-size: 12px; color: #555; }}
 <p class="note">Drag to rotate the scene, scroll to zoom; click a flight in the legend to hide or show it.
 Rotor colour: propeller speed / w_max (diamond: held at w_max by the saturation); the vehicle's frame is drawn
 {_VEHICLE_SCALE:g} times its size; sensed points: a scan from the shown pose, without range noise.
-Decimated: {frames} frames, at most {most} samples per series. Page size @@SIZE@@ (plotly.js inlined: no network
-needed). Made by quadawc.</p>
-<script>window.QUADAWC_VIEW = {json.dumps(info)};</script>
+Decimated: {frames} frames, at most {most} samples per series.{note}
+Page size @@SIZE@@ (plotly.js inlined: no network needed). Made by quadawc.</p>
+
+<script>window.QUADAWC_VIEW = {script_json(info)};</script>
 </body></html>
 """

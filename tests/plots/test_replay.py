@@ -82,3 +82,36 @@ def test_bad_input_is_one_line_and_exit_2(argv, message, capsys, monkeypatch):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+@pytest.fixture(scope="module")
+def half_second(tmp_path_factory):
+    """A 0.5 s flight's time series and its scene."""
+    folder = tmp_path_factory.mktemp("half")
+    result = simulate(case_scenario("2", max_duration_s=0.5))
+    result.save(folder / "timeseries.parquet")
+    write_scene(result, folder / "timeseries.scene.json")
+    return folder
+
+
+@pytest.mark.parametrize("speed, out", [("5e-324", "x.mp4"), ("1e-300", "x.gif"), ("1e-12", "x.mp4"),
+                                        ("1e-3", "x.gif")])  # 6000 GIF frames: 12 GB of memory
+def test_a_frame_count_beyond_the_limits_is_refused_before_drawing(half_second, speed, out, capsys):
+    from quadawc.validate import LIMITS
+
+    assert main(["animate", str(half_second), "--out", str(half_second / out), "--speed", speed, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--speed, --fps" in err and str(half_second) in err and "frames" in err
+    assert "GIF holds every" in err if speed == "1e-3" else f"more than the {LIMITS.video_frames:.3g}" in err
+    assert not (half_second / out).exists()
+
+
+def test_the_python_api_refuses_the_same_counts(half_second):
+    from quadawc.plots.replay import frame_count
+
+    (flight,) = load_flights(half_second)
+    assert frame_count([flight], "x.mp4", speed=0.25, fps=30) == 60
+    with pytest.raises(ValueError, match=r"^speed, fps: inf frames"):
+        animate(flight, half_second / "y.mp4", speed=5e-324)
+    with pytest.raises(ValueError, match="^dpi: expected an integer"):
+        animate(flight, half_second / "y.mp4", dpi=10**6)

@@ -107,3 +107,22 @@ def test_the_report_page_sorts_its_tables(browser, tmp_path):
     assert browser.evaluate(column) == ["85.0 %", "40.0 %", "5.0 %"]
     assert browser.evaluate("document.images[0].naturalWidth") == 40
     assert browser.errors() == [] and _network(browser, page) == []
+
+
+def test_a_name_with_a_script_tag_shows_as_text_and_the_page_runs(browser, tmp_path):
+    import dataclasses
+
+    from quadawc.scenario.paper import paper
+
+    name = "x </script><script>window.INJECTED = 1</script> <!-- & <b>y</b>"
+    result = simulate(dataclasses.replace(paper(2, duration_s=0.2), name=name))
+    result.save(tmp_path / "timeseries.parquet")
+    write_scene(result, tmp_path / "timeseries.scene.json")
+    out = tmp_path / "view.html"
+    assert main(["view", str(tmp_path), "--out", str(out)]) == 0
+    browser.open(out.as_uri())
+    assert browser.evaluate(READY) > 10  # the page's scripts ran to the end
+    assert browser.evaluate("typeof window.INJECTED") == "undefined"
+    assert browser.evaluate("Object.keys(window.QUADAWC_VIEW.vehicle)") == [name]
+    assert browser.evaluate("document.querySelector('#summary tbody td').textContent").strip().endswith(name)
+    assert browser.errors() == []
