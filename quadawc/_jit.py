@@ -17,6 +17,13 @@ is the source's; with "arcp", "nsz" or "reassoc" the two strategy families' kern
 round the same unsaturated flight differently, and every strategy would no longer
 reproduce it bit for bit, as tests/test_strategies.py requires. Results differ from the
 pure-Python execution, and between compiled callers of the same function, by rounding only.
+
+Compiling the kernel, Numba spends much of its time copying the IR of the functions it
+inlines (``inline_jit``): it deep-copies each block of a callee on its own, and with each
+block the callee's whole scope, all its variables. :func:`_copy_inlined_blocks_once`
+makes those copies share one memo per callee, so that the scope and each variable are
+copied once; the IR, and so the machine code, is the same (benchmarks/README.md has the
+measurements).
 """
 
 from __future__ import annotations
@@ -27,10 +34,19 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["jit", "inline_jit", "CACHE_DIR"]
+__all__ = ["jit", "inline_jit", "CACHE_DIR", "SOURCE_DIGEST"]
 
 
-def _cache_dir() -> Path:
+def _source_digest() -> str:
+    """16 hexadecimal digits of the SHA-256 of every source file of the package (names and contents)."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _cache_dir(source_digest: str) -> Path:
     """A compile-cache folder keyed by the hash of quadawc's own source.
 
     Numba checks only the source file of the cached function itself; a kernel that
@@ -38,17 +54,15 @@ def _cache_dir() -> Path:
     those files change. Keying the folder on every source file of the package makes any
     change compile afresh. ``NUMBA_CACHE_DIR``, if set, is the parent folder.
     """
-    digest = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
     base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "quadawc", "numba"
     )
-    return Path(base) / f"quadawc-{digest.hexdigest()[:16]}"
+    return Path(base) / f"quadawc-{source_digest}"
 
 
-CACHE_DIR = _cache_dir()
+#: The hash of the source this process imported (:func:`_source_digest`), which keys :data:`CACHE_DIR`.
+SOURCE_DIGEST = _source_digest()
+CACHE_DIR = _cache_dir(SOURCE_DIGEST)
 # Read by Numba when each cached function below is decorated.
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
@@ -65,6 +79,49 @@ def inline_jit(function):
     """Like :func:`jit`, inlined into its callers at Numba IR level.
 
     For the small functions of the hot loop (ray tests, mixer, kinematics): a call
-    between compiled functions costs several nanoseconds, as much as the work itself.
+    between compiled functions costs several nanoseconds, as much as the work itself, and
+    an array that crosses a compiled call is reference counted at each call. Numba types
+    and lowers such a function anew at each call site, which is most of the kernel's
+    compile time. A pure function of scalars and tuples compiled with :func:`jit` instead
+    is still inlined, by LLVM once the kernel is linked, but into other machine code: its
+    rounding can change (FMA contraction and common products are decided per function)
+    and so can the speed (benchmarks/README.md).
     """
     return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract"})(function)
+
+
+def _copy_inlined_blocks_once() -> None:
+    """Make Numba's inliner copy a callee's scope once per copy of its IR, not once per block.
+
+    ``numba.core.inline_closurecall.InlineWorker.inline_ir`` copies a callee's IR with one
+    ``copy.deepcopy`` per block; each copies, through the variables, the scope of the whole
+    function anew (time quadratic in the callee's size, most of Numba's inlining time on
+    the kernel). Here the copies of consecutive blocks of one scope share a memo: the scope
+    and every variable are copied once, and the blocks of the copy share them, as the
+    blocks of an IR fresh from Numba's frontend do. The statements are copied as before.
+    Nothing changes where that module no longer reads ``copy.deepcopy`` (another Numba).
+    """
+    import copy
+    import types
+
+    try:
+        from numba.core import inline_closurecall, ir
+    except ImportError:  # pragma: no cover - a Numba without this layout
+        return
+    if getattr(inline_closurecall, "copy", None) is not copy:
+        return
+    last = {"scope": None, "memo": {}, "copied": set()}
+
+    def deepcopy(value, memo=None):
+        if memo is not None or not isinstance(value, ir.Block):
+            return copy.deepcopy(value, memo)
+        # A block of another scope, or one already copied: the next copy of an IR begins.
+        if value.scope is not last["scope"] or id(value) in last["copied"]:
+            last["scope"], last["memo"], last["copied"] = value.scope, {}, set()
+        last["copied"].add(id(value))
+        return copy.deepcopy(value, last["memo"])
+
+    inline_closurecall.copy = types.SimpleNamespace(deepcopy=deepcopy)
+
+
+_copy_inlined_blocks_once()

@@ -15,9 +15,11 @@ splits that work between two processes:
   from the cache instead of compiling them.
 
 If the helper is late, or its types do not match, the kernel compiles the function
-itself: the answer is the same either way, only the time differs. A marker file in the
-cache folder records that a family's kernel has been compiled, so that warm starts
-spawn nothing.
+itself: the answer is the same either way, only the time differs. A helper that imported
+another source than the process that started it (the package was edited in between, so
+the cache key changed) compiles nothing: no one would read what it compiled. A marker
+file in the cache folder records that a family's kernel has been compiled, so that warm
+starts spawn nothing.
 """
 
 from __future__ import annotations
@@ -30,13 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
-from quadawc._jit import CACHE_DIR
+from quadawc._jit import CACHE_DIR, SOURCE_DIGEST
 from quadawc.control.awc import solve_static_awc_loop
 from quadawc.strategies.dispatch import WORK_SIZE, FlightStackFamily, PaperFamily, allocate_flight_stack
 from quadawc.model.vehicle import Vehicle
 
 __all__ = ["before_first_run", "after_first_run", "allocate_arguments", "leaf_calls", "helper_command",
-           "helper_environment", "FAMILIES"]
+           "helper_environment", "FAMILIES", "PARENT_SOURCE"]
 
 #: The families by name, with the largest compiled function their kernel calls (not inlined):
 #: the static AWC's loop solver, and the flight-stack allocators.
@@ -78,11 +80,19 @@ def helper_command() -> list[str]:
     return [sys.executable, "-P", "-m", "quadawc.sim.warmup", "leaves"]
 
 
+#: The environment variable that carries the hash of this process's source to its helper.
+PARENT_SOURCE = "QUADAWC_PARENT_SOURCE"
+
+
 def helper_environment() -> dict:
-    """This environment, with the folder this process imported quadawc from first on ``PYTHONPATH``."""
+    """This environment, with the folder this process imported quadawc from first on ``PYTHONPATH``.
+
+    :data:`PARENT_SOURCE` holds the hash of the source this process imported (its cache key).
+    """
     root = str(Path(__file__).parents[2])  # the folder that holds the package quadawc
     path = os.environ.get("PYTHONPATH")
-    return dict(os.environ, PYTHONPATH=root if not path else root + os.pathsep + path)
+    return dict(os.environ, PYTHONPATH=root if not path else root + os.pathsep + path,
+                **{PARENT_SOURCE: SOURCE_DIGEST})
 
 
 def before_first_run(strategy) -> bool:
@@ -175,6 +185,8 @@ def main(argv: list[str] | None = None) -> int:
     if len(argv) != 1 or argv[0] not in (*FAMILIES, "leaves"):
         print(f"usage: python -m quadawc.sim.warmup {{{','.join((*FAMILIES, 'leaves'))}}}", file=sys.stderr)
         return 2
+    if os.environ.get(PARENT_SOURCE, SOURCE_DIGEST) != SOURCE_DIGEST:
+        return 0  # another source than the parent's: what it compiled would be read by no one
     if argv[0] == "leaves":
         for function, args in leaf_calls():
             function(*args)
