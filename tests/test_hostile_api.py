@@ -25,6 +25,7 @@ HUGE = 10**400  # TOML integers have no bound; no float holds this one
     (lambda: rooms((0, 0, 2), (6, 0, 2), 0, rooms=(300, 300)), "door_width_m: doors of 1 m are as wide as the longest"),
     (lambda: rooms((0, 0, 2), (0, 0, 2), 0), "no wall would be left"),
     (lambda: forest((0, 0, 0), (1, 0, 0), -1), "seed: expected an integer >= 0"),
+    (lambda: forest((0, 0, 0), (5, 0, 0), radius_m=[1, HUGE]), "radius_m: expected [low, high] numbers"),
     (lambda: Gains(k_omega="1"), "k_omega: expected a number, 3 numbers or a 3x3 matrix, got '1'"),
     (lambda: Gains(k_omega=[[1, 0], [0, 1, 2]]), "k_omega: expected a number, 3 numbers or a 3x3 matrix"),
     (lambda: Scenario(vehicle=None), "vehicle: expected a Vehicle, got None"),

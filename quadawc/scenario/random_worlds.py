@@ -68,9 +68,12 @@ def _point(value, name: str) -> tuple[float, float, float]:
 
 def _range(value, name: str, *, positive: bool = False) -> tuple[float, float]:
     try:
-        low, high = (float(v) for v in value)
+        low, high = value
     except (TypeError, ValueError):
-        raise WorldError(f"{name}: expected [low, high], got {value!r}") from None
+        raise WorldError(f"{name}: expected [low, high], got {shown(value)}") from None
+    if not (is_number(low) and is_number(high)):
+        raise WorldError(f"{name}: expected [low, high] numbers, got {shown(value)}")
+    low, high = float(low), float(high)
     if not (math.isfinite(low) and math.isfinite(high)) or low > high:
         raise WorldError(f"{name}: expected finite low <= high, got {[low, high]}")
     if not math.isfinite(high - low):
