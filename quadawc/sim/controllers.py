@@ -3,8 +3,8 @@
 Controllers are compile-time specialisations of the kernel, as the strategy families are
 (:mod:`quadawc.strategies.dispatch`): the controller's marker, a small named tuple in the
 kernel's settings (:class:`quadawc.sim.pack.SimulationParams`), selects the code by its
-*type* (:func:`control` and :func:`saturation_feedback` are overloaded on it), so that
-the paper controller's kernel compiles no PX4 code and is the loop it always was:
+*type* (:func:`replace_nominal` and :func:`saturation_feedback` are overloaded on it), so
+that the paper controller's kernel compiles no PX4 code and is the loop it always was:
 
 * :class:`PaperController`: the desired attitude (49) and body rates (33)
   (:func:`quadawc.sim.stages.reference`), then the nominal wrench (11)-(12)
@@ -26,10 +26,11 @@ What the PX4 cascade is given (``docs/px4_cascade.md``, "In the closed loop"):
   (:func:`quadawc.control.px4.cascade.saturation_flags_from_unallocated`), for every
   strategy; none at the first step and without saturation (Case 1).
 
-What the kernel carries for the controller from step to step, and through ``fly_steps``'
-carry arrays, is :data:`CONTROLLER_FLOATS` floats (the integrators, the last velocity and
-rates seen) and :data:`CONTROLLER_INTEGERS` integers (the saturation flags); the paper
-controller leaves them at zero. Its log columns (:data:`quadawc.sim.layout.CONTROLLER_COLUMNS`)
+What the controller keeps from step to step lives in two arrays of the kernel's workspace
+(:class:`quadawc.sim.kernel.Workspace`), :data:`CONTROLLER_FLOATS` floats (the integrators,
+the last velocity and rates seen) and :data:`CONTROLLER_INTEGERS` integers (the saturation
+flags), so that a resumed flight finds them; the paper controller leaves them at zero and
+the loop carries nothing for it. Its log columns (:data:`quadawc.sim.layout.CONTROLLER_COLUMNS`)
 are PX4's freeze flags and rate integrators, zero for the paper's controller.
 """
 
@@ -46,9 +47,8 @@ from quadawc.control.px4.cascade import (Px4Integrators, Px4Setpoint, px4_cascad
                                          saturation_flags_from_unallocated)
 from quadawc.control.px4.matrix import euler_from_quaternion
 from quadawc.control.px4.params import Px4CascadeParams, Px4Parameters
-from quadawc.sim.stages import nominal_wrench, reference
 
-__all__ = ["PaperController", "Px4Controller", "controller_marker", "control", "saturation_feedback",
+__all__ = ["PaperController", "Px4Controller", "controller_marker", "replace_nominal", "saturation_feedback",
            "CONTROLLER_FLOATS", "CONTROLLER_INTEGERS"]
 
 #: Floats the kernel carries for the controller: PX4's velocity and rate integrators (3 + 3), the
@@ -79,18 +79,6 @@ def controller_marker(scenario) -> PaperController | Px4Controller:
         return Px4Controller(Px4Parameters().for_vehicle(scenario.vehicle, saturation_freeze=options.saturation_freeze,
                                                          velocity_anti_windup=options.velocity_anti_windup))
     return PaperController(0)
-
-
-@inline_jit
-def _control_paper(first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step, tilt,
-                   gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c, nominal,
-                   parts, memory, flags):
-    """:func:`control` for :class:`PaperController`: the kernel's stages, as they were."""
-    reference(first, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, step, gamma_d,
-              gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
-    nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
-                   nominal, parts)
-    return memory, _NOT_LOGGED
 
 
 @inline_jit
@@ -132,18 +120,23 @@ def _control_px4(params, first, state, seen_w, seen_rates, filter_state, step, g
         gamma_d_dot[i] = math.nan  # PX4 computes neither derivative
         omega_d_dot[i] = math.nan
     v, r = integrators.velocity, integrators.rate
-    memory = (v[0], v[1], v[2], r[0], r[1], r[2], velocity[0], velocity[1], velocity[2], seen_rates[0],
-              seen_rates[1], seen_rates[2])
+    for i in range(3):
+        memory[i], memory[3 + i], memory[6 + i], memory[9 + i] = v[i], r[i], velocity[i], seen_rates[i]
     frozen = log.rate_integrator_frozen
     logged = (1.0 if frozen[0] else 0.0, 1.0 if frozen[1] else 0.0, 1.0 if frozen[2] else 0.0,
               1.0 if log.vertical_integrator_frozen else 0.0, r[0], r[1], r[2])
-    return memory, logged
+    return logged
 
 
-def control(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step, tilt,
-            gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c, nominal, parts,
-            memory, flags):
-    """The nominal wrench of this control step into ``nominal``, by the controller of ``controller``.
+def replace_nominal(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
+                    tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
+                    nominal, parts, memory, flags):
+    """PX4's nominal wrench in place of the paper's, for a :class:`Px4Controller`; nothing for the paper's.
+
+    The kernel runs the paper's laws every step (:func:`quadawc.sim.stages.reference`,
+    :func:`quadawc.sim.stages.nominal_wrench`), then this: so the paper controller's kernel is
+    the loop it always was, plus a call that does nothing. PX4's cascade then
+    overwrites the nominal wrench, its parts and the attitude reference it logs.
 
     Parameters
     ----------
@@ -173,24 +166,20 @@ def control(controller, first, state, seen_w, seen_rates, filter_state, trig, q_
     tau_beta, tau_c, nominal, parts : ndarray
         Receive the nominal wrench (4,) and its parts (:func:`quadawc.sim.stages.nominal_wrench`);
         PX4's wrench is logged as T_beta and tau_beta, with T_c and tau_c zero.
-    memory : tuple of CONTROLLER_FLOATS floats
-        What the controller carries (see the module docstring), from the last step.
-    flags : tuple of CONTROLLER_INTEGERS ints
+    memory : ndarray, shape (CONTROLLER_FLOATS,)
+        What the controller keeps (see the module docstring): read, and written for the next step.
+    flags : ndarray of int64, shape (CONTROLLER_INTEGERS,)
         The last step's saturation flags (:func:`saturation_feedback`).
 
     Returns
     -------
-    memory : tuple of CONTROLLER_FLOATS floats
-        For the next step.
     logged : 7-tuple of float
         The controller's log columns (:data:`quadawc.sim.layout.CONTROLLER_COLUMNS`).
     """
     if isinstance(controller, Px4Controller):
         return _control_px4(controller.params, first, state, seen_w, seen_rates, filter_state, step, gamma_d,
                             gamma_d_dot, omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags)
-    return _control_paper(first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step, tilt,
-                          gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
-                          nominal, parts, memory, flags)
+    return _NOT_LOGGED
 
 
 def _marker_class(controller):
@@ -199,11 +188,11 @@ def _marker_class(controller):
     return None
 
 
-@overload(control, jit_options={"error_model": "numpy"}, inline="always")
+@overload(replace_nominal, jit_options={"error_model": "numpy"}, inline="always")
 def _control_compiled(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains,
                       step, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta,
                       tau_c, nominal, parts, memory, flags):
-    """Compiled :func:`control`: the marker's type picks the controller, so only it is compiled."""
+    """Compiled :func:`replace_nominal`: the marker's type picks the code, so the paper's compiles no PX4."""
     kind = _marker_class(controller)
     if kind is Px4Controller:
         def px4(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
@@ -216,33 +205,34 @@ def _control_compiled(controller, first, state, seen_w, seen_rates, filter_state
         def paper(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
                   tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
                   nominal, parts, memory, flags):
-            return _control_paper(first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains,
-                                  step, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory,
-                                  tau_beta, tau_c, nominal, parts, memory, flags)
+            return _NOT_LOGGED
         return paper
     return None
 
 
 @inline_jit
-def _feedback_px4(params, saturation, nominal, delivered):
+def _feedback_px4(params, saturation, nominal, delivered, flags):
     if not saturation:  # Case 1: the nominal wrench acts as it is
-        return (0, 0, 0, 0, 0, 0)
+        for i in range(6):
+            flags[i] = 0
+        return
     positive, negative = saturation_flags_from_unallocated(
         (nominal[0] - delivered[0], nominal[1] - delivered[1], nominal[2] - delivered[2],
          nominal[3] - delivered[3]), params)
-    return (1 if positive[0] else 0, 1 if positive[1] else 0, 1 if positive[2] else 0,
-            1 if negative[0] else 0, 1 if negative[1] else 0, 1 if negative[2] else 0)
+    for i in range(3):
+        flags[i] = 1 if positive[i] else 0
+        flags[3 + i] = 1 if negative[i] else 0
 
 
 def saturation_feedback(controller, saturation, nominal, delivered, flags):
-    """The saturation flags the controller reads at the next step: (positive x, y, z, negative x, y, z), ints.
+    """Write into ``flags`` the saturation flags the controller reads at the next step: (positive x, y, z,
+    negative x, y, z), 0 or 1.
 
     PX4's cascade: from this step's unallocated wrench, ``nominal - delivered`` (arrays of 4,
-    N and N m), whatever the strategy; the paper's controller keeps ``flags`` (zeros).
+    N and N m), whatever the strategy; the paper's controller leaves ``flags`` (zeros).
     """
     if isinstance(controller, Px4Controller):
-        return _feedback_px4(controller.params, saturation, nominal, delivered)
-    return flags
+        _feedback_px4(controller.params, saturation, nominal, delivered, flags)
 
 
 @overload(saturation_feedback, jit_options={"error_model": "numpy"}, inline="always")
@@ -251,10 +241,10 @@ def _saturation_feedback_compiled(controller, saturation, nominal, delivered, fl
     kind = _marker_class(controller)
     if kind is Px4Controller:
         def px4(controller, saturation, nominal, delivered, flags):
-            return _feedback_px4(controller.params, saturation, nominal, delivered)
+            _feedback_px4(controller.params, saturation, nominal, delivered, flags)
         return px4
     if kind is PaperController:
         def paper(controller, saturation, nominal, delivered, flags):
-            return flags
+            pass
         return paper
     return None

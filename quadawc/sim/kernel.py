@@ -39,15 +39,16 @@ from quadawc.model.actuators import has_motor_dynamics
 from quadawc.model.saturation import hover_squared_speed, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
 from quadawc.model.wind import tabulate_wind
-from quadawc.sim.controllers import CONTROLLER_FLOATS, CONTROLLER_INTEGERS, control, saturation_feedback
+from quadawc.sim.controllers import CONTROLLER_FLOATS, CONTROLLER_INTEGERS, replace_nominal, saturation_feedback
 from quadawc.sim.layout import (C_CONTROLLER, M_CLEARANCE, M_DISTANCE, M_MAX_CMD, M_MAX_SPEED, M_PATH, M_ROWS,
                                 M_SATURATED, M_TERMINATION, M_TILT, M_TIME, RUNNING)
-from quadawc.sim.stages import actuate, advance, clearance, deliver, guide, lag, log_row, measure, pose, sense, terminate
+from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, lag, log_row, measure, nominal_wrench, pose,
+                                reference, sense, terminate)
 from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, observe, reachable
 
 __all__ = ["run_kernel", "fly_steps", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK",
            "CARRY_INTEGERS", "CARRY_FLOATS", "C_POINTS", "C_INSIDE", "C_ROWS", "C_STEP", "C_REGION", "C_TERMINATION",
-           "C_FLAGS", "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE", "F_CONTROLLER"]
+           "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE"]
 
 #: Control steps whose wind forces the kernel tabulates at once (:func:`quadawc.model.wind.tabulate_wind`).
 WIND_BLOCK = 256
@@ -59,7 +60,8 @@ class Workspace(NamedTuple):
     Carried from step to step: ``state``, ``position`` (its copy of x, y, z), the sensed
     ``points``, the sensor's ``rng``, the ``velocities`` of the guidance, the filter's
     ``filter_state``, the differentiators' ``derivative_memory``, the last AWC terms
-    (``wrenches`` row 2), the propellers' ``motor_speeds`` and the tabulated ``wind_block``.
+    (``wrenches`` row 2), the propellers' ``motor_speeds``, the tabulated ``wind_block`` and
+    the controller's ``controller_memory`` and ``controller_flags`` (:mod:`quadawc.sim.controllers`).
     The others hold this step's signals; ``strategy_work`` is the flight stacks' scratch
     space. Rows of the 2-D ones:
 
@@ -97,6 +99,8 @@ class Workspace(NamedTuple):
     wind: np.ndarray
     strategy_work: np.ndarray
     wind_block: np.ndarray
+    controller_memory: np.ndarray
+    controller_flags: np.ndarray
 
 
 @jit
@@ -113,7 +117,8 @@ def new_workspace(initial_state, n_rays, substeps, seed, vehicle):
         np.empty((n_rays, 3)), np.empty((SCAN_WORK_ROWS, n_rays)), rng, np.zeros((3, 3)), np.zeros((3, 4)),
         np.empty(4), np.empty((4, 3)), np.empty((2, 3)), np.empty((2, 3)), np.empty(4), np.empty(8), np.zeros((3, 4)),
         np.zeros((3, 4)), np.full(4, hover_speed), np.empty(4), np.zeros(3), np.empty(WORK_SIZE),
-        np.empty((WIND_BLOCK * substeps, 3)),
+        np.empty((WIND_BLOCK * substeps, 3)), np.zeros(CONTROLLER_FLOATS),
+        np.zeros(CONTROLLER_INTEGERS, dtype=np.int64),
     )
 
 
@@ -141,13 +146,13 @@ def finish_metrics(metrics, termination, time, path_length, distance, rows, cont
 
 #: What the loop carries from one call of :func:`fly_steps` to the next, besides the workspace:
 #: integers (the points sensed and those inside the guidance's ellipsoid, the log rows written,
-#: the step, the static AWC's region, the termination, the controller's saturation flags) ...
-C_POINTS, C_INSIDE, C_ROWS, C_STEP, C_REGION, C_TERMINATION, C_FLAGS = 0, 1, 2, 3, 4, 8, 9
-CARRY_INTEGERS = C_FLAGS + CONTROLLER_INTEGERS
-#: ... and floats (the path length, the strategy's own state x_aw, the time and the distance of the last step,
-#: what the controller carries: :mod:`quadawc.sim.controllers`).
-F_PATH, F_X_AW, F_TIME, F_DISTANCE, F_CONTROLLER = 0, 1, 5, 6, 7
-CARRY_FLOATS = F_CONTROLLER + CONTROLLER_FLOATS
+#: the step, the static AWC's region, the termination) ...
+C_POINTS, C_INSIDE, C_ROWS, C_STEP, C_REGION, C_TERMINATION = 0, 1, 2, 3, 4, 8
+CARRY_INTEGERS = 9
+#: ... and floats (the path length, the strategy's own state x_aw, the time and the distance of the last step).
+#: What the controller keeps is in the workspace (:mod:`quadawc.sim.controllers`).
+F_PATH, F_X_AW, F_TIME, F_DISTANCE = 0, 1, 5, 6
+CARRY_FLOATS = 7
 
 
 @jit
@@ -226,7 +231,7 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     substep = h / settings.substeps
     (state, position, rotation, q_matrix, points, scan_body, scan_work, rng, velocities, filter_state, filter_scratch,
      desired, derivative_memory, torques, nominal, parts, wrenches, squared, motor_speeds, target_speeds, wind,
-     work, wind_block) = workspace
+     work, wind_block, controller_memory, controller_flags) = workspace
     # Rows named once, before the loop (see the module's docstring).
     repulsive, attractive, commanded_velocity = velocities[0], velocities[1], velocities[2]
     gamma_d, gamma_d_dot, omega_d, omega_d_dot = desired[0], desired[1], desired[2], desired[3]
@@ -240,12 +245,6 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     region = (integers[C_REGION], integers[C_REGION + 1], integers[C_REGION + 2], integers[C_REGION + 3])
     x_aw = (floats[F_X_AW], floats[F_X_AW + 1], floats[F_X_AW + 2], floats[F_X_AW + 3])
     controller = settings.controller  # its type selects the controller (quadawc.sim.controllers)
-    flags = (integers[C_FLAGS], integers[C_FLAGS + 1], integers[C_FLAGS + 2], integers[C_FLAGS + 3],
-             integers[C_FLAGS + 4], integers[C_FLAGS + 5])
-    memory = (floats[F_CONTROLLER], floats[F_CONTROLLER + 1], floats[F_CONTROLLER + 2], floats[F_CONTROLLER + 3],
-              floats[F_CONTROLLER + 4], floats[F_CONTROLLER + 5], floats[F_CONTROLLER + 6], floats[F_CONTROLLER + 7],
-              floats[F_CONTROLLER + 8], floats[F_CONTROLLER + 9], floats[F_CONTROLLER + 10],
-              floats[F_CONTROLLER + 11])
     termination = integers[C_TERMINATION]
     path_length, time, distance = floats[F_PATH], floats[F_TIME], floats[F_DISTANCE]
     if step % WIND_BLOCK != 0 and termination == RUNNING:  # resumed inside a block: tabulated again, from its table
@@ -263,9 +262,13 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
             n_inside = repulsive_velocity(points, n_points, position, rotation, guidance, repulsive)  # eq. (55)
             guide(repulsive, position, destination, guidance, attractive, commanded_velocity)
         seen_w, seen_rates = observe(strategy, state, x_aw)
-        memory, logged = control(controller, step == 0, state, seen_w, seen_rates, filter_state, trig, q_matrix,
+        reference(step == 0, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
+                  gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
+        nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
+                       nominal, parts)
+        logged = replace_nominal(controller, step == 0, state, seen_w, seen_rates, filter_state, trig, q_matrix,
                                  vehicle, gains, h, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory,
-                                 omega_memory, tau_beta, tau_c, nominal, parts, memory, flags)
+                                 omega_memory, tau_beta, tau_c, nominal, parts, controller_memory, controller_flags)
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
         lower, upper = reachable(strategy, (motor_speeds[0], motor_speeds[1], motor_speeds[2], motor_speeds[3]),
                                  vehicle, h)
@@ -277,7 +280,7 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
         if motors:  # the propellers move towards the command over the first substep
             lag(motor_speeds, target_speeds, squared_now, vehicle, substep)
         deliver(settings.saturation, nominal, squared_now, vehicle, delivered)
-        flags = saturation_feedback(controller, settings.saturation, nominal, delivered, flags)
+        saturation_feedback(controller, settings.saturation, nominal, delivered, controller_flags)
         block_row = (step % WIND_BLOCK) * settings.substeps  # the wind, tabulated a block of steps at a time
         if block_row == 0:
             tabulate_wind(step, h, settings.substeps, wind_table, wind_series, wind_block)
@@ -309,10 +312,6 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     for i in range(4):
         integers[C_REGION + i] = region[i]
         floats[F_X_AW + i] = x_aw[i]
-    for i in range(CONTROLLER_INTEGERS):
-        integers[C_FLAGS + i] = flags[i]
-    for i in range(CONTROLLER_FLOATS):
-        floats[F_CONTROLLER + i] = memory[i]
     integers[C_TERMINATION] = termination
     floats[F_PATH], floats[F_TIME], floats[F_DISTANCE] = path_length, time, distance
     return termination
