@@ -47,8 +47,10 @@ EXAMPLES = ROOT / "examples"
 SECONDS = 10.0
 #: The most one case may allocate through Python and NumPy (bytes, traced by tracemalloc).
 MEMORY_BYTES = 1024**3
-#: The most the whole corpus may grow this process's peak resident size (bytes).
-RESIDENT_GROWTH_BYTES = 1024**3
+#: The most the whole corpus may grow this process's peak resident size (bytes): the kernels of
+#: every strategy family and controller compiled by the warm-up take about 1.1 GiB at their
+#: peak (Numba and LLVM), so an input that allocated gigabytes would still show.
+RESIDENT_GROWTH_BYTES = 3 * 1024**3 // 2
 
 CORPUS = settings(deadline=None, derandomize=True, database=None, print_blob=False,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,

@@ -1,6 +1,7 @@
 """Sizes derived from input are bounded before any work (quadawc.validate.LIMITS), and huge states diverge."""
 
 import dataclasses
+import re
 
 import pytest
 
@@ -33,9 +34,10 @@ def test_a_sensor_or_a_turbulence_table_too_large_is_refused_when_built():
 
 
 def test_time_series_over_the_budget_are_refused_before_any_flight():
-    long = paper(3, duration_s=5e4)  # 5e7 control steps: a full log would take 32 GB (80 columns of 8 bytes)
-    assert log_bytes(long, "full") == (50_000_000 + 2) * N_COLUMNS * 8
-    with pytest.raises(ValueError, match="paper-case3: log: 3.2e\\+10 bytes of time series"):
+    long = paper(3, duration_s=5e4)  # 5e7 control steps: a full log would take tens of GB (8 bytes a column)
+    full = (50_000_000 + 2) * N_COLUMNS * 8
+    assert log_bytes(long, "full") == full
+    with pytest.raises(ValueError, match=re.escape(f"paper-case3: log: {full:.3g} bytes of time series")):
         simulate(long, log="full")
     assert log_bytes(long, "summary") == 0
     with pytest.raises(ValueError, match="log: .* bytes of time series for 300 flights"):

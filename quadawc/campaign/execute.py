@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import logging
 import signal
 import sys
 import time
@@ -212,17 +213,12 @@ def _fly_dask(client, batches: list, spec: SweepSpec, writer: PartWriter, progre
     """One task per batch (its key names the campaign's fingerprint); parts are written here, as tasks finish.
 
     A scheduler that goes away midway (killed, its machine lost) ends the flight with one
-    :class:`SweepError` that says how many runs are kept; Dask's own logging of the lost
-    connection is kept off the terminal meanwhile.
+    :class:`SweepError` that says how many runs are kept (:func:`run_sweep` keeps Dask's
+    own logging of the lost connection off the terminal).
     """
-    import logging
-
     from distributed import as_completed
 
     futures = {}
-    quiet = logging.getLogger("distributed.client")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)
     try:
         for batch in batches:
             future = client.submit(simulate_items, *batch_items(batch, spec), 1, pure=False,
@@ -246,8 +242,6 @@ def _fly_dask(client, batches: list, spec: SweepSpec, writer: PartWriter, progre
         kept = progress.skipped + progress.simulated
         raise SweepError(f"{where}: lost the scheduler midway ({type(error).__name__}: {shown(str(error), 120)}); "
                          f"{kept} of {progress.total} runs are kept: run the same command again to resume") from None
-    finally:
-        quiet.setLevel(level)
     for future, _ in futures.values():
         future.cancel()
 
@@ -322,6 +316,12 @@ def run_sweep(
         else f"Dask at {dask_address}")
     lock = counter = None
     interrupted = False
+    # A scheduler lost midway is said in one line (SweepError): the client's own logging of its
+    # reconnection attempts, which goes on until the client is closed, is kept off the terminal.
+    client_log = logging.getLogger("distributed.client")
+    client_level = client_log.level
+    if executor == "dask":
+        client_log.setLevel(logging.CRITICAL)
     try:
         out.mkdir(parents=True, exist_ok=True)
         lock = lock_results(out)
@@ -343,6 +343,7 @@ def run_sweep(
         if counter is not None:
             counter.close()
         close_dask(client, cluster)
+        client_log.setLevel(client_level)
         if lock is not None:
             lock.close()
     summary = SweepSummary(out, len(runs), skipped, counter.simulated, interrupted, time.perf_counter() - start_time,
