@@ -127,7 +127,7 @@ def is_number(value) -> bool:
 
     An integer beyond a float's range (|n| >= 2**1024, which TOML allows) is not: no float holds it.
     """
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= _FLOAT_LIMIT:
+    if _beyond(value):
         return False
     return isinstance(value, _NUMBER_TYPES) and not isinstance(value, (bool, np.bool_))
 

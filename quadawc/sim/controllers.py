@@ -84,7 +84,7 @@ def controller_marker(scenario) -> PaperController | Px4Controller:
 @inline_jit
 def _control_px4(params, first, state, seen_w, seen_rates, filter_state, step, gamma_d, gamma_d_dot, omega_d,
                  omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags):
-    """:func:`control` for :class:`Px4Controller`: one step of PX4's cascade (see the module docstring)."""
+    """:func:`replace_nominal` for :class:`Px4Controller`: one step of PX4's cascade (see the module docstring)."""
     velocity = (state[3], state[4], seen_w)
     if first:
         acceleration = (0.0, 0.0, 0.0)
@@ -128,9 +128,8 @@ def _control_px4(params, first, state, seen_w, seen_rates, filter_state, step, g
     return logged
 
 
-def replace_nominal(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
-                    tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
-                    nominal, parts, memory, flags):
+def replace_nominal(controller, first, state, seen_w, seen_rates, filter_state, step, gamma_d, gamma_d_dot, omega_d,
+                    omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags):
     """PX4's nominal wrench in place of the paper's, for a :class:`Px4Controller`; nothing for the paper's.
 
     The kernel runs the paper's laws every step (:func:`quadawc.sim.stages.reference`,
@@ -150,19 +149,11 @@ def replace_nominal(controller, first, state, seen_w, seen_rates, filter_state, 
         omega as it sees it (rad/s).
     filter_state : ndarray, shape (3, 4)
         The guidance filter (58): column 3 X_d, column 2 X_d'.
-    trig : 6-tuple of float
-        sin and cos of phi, theta, psi.
-    q_matrix : ndarray, shape (3, 3)
-        Q of eq. (9).
-    vehicle, gains
-        The kernel's VehicleParams and ControlParams.
     step : float
         The control step h (s).
-    tilt : float
-        c_phi c_theta.
-    gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory : ndarray, shape (3,)
-        The attitude reference and its differentiators (:func:`quadawc.sim.stages.reference`);
-        PX4's cascade writes its attitude (as Z-Y-X angles) and rate setpoints, NaN derivatives.
+    gamma_d, gamma_d_dot, omega_d, omega_d_dot : ndarray, shape (3,)
+        The attitude reference (:func:`quadawc.sim.stages.reference`); PX4's cascade writes its
+        attitude (as Z-Y-X angles) and rate setpoints, NaN derivatives.
     tau_beta, tau_c, nominal, parts : ndarray
         Receive the nominal wrench (4,) and its parts (:func:`quadawc.sim.stages.nominal_wrench`);
         PX4's wrench is logged as T_beta and tau_beta, with T_c and tau_c zero.
@@ -189,22 +180,19 @@ def _marker_class(controller):
 
 
 @overload(replace_nominal, jit_options={"error_model": "numpy"}, inline="always")
-def _control_compiled(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains,
-                      step, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta,
-                      tau_c, nominal, parts, memory, flags):
+def _control_compiled(controller, first, state, seen_w, seen_rates, filter_state, step, gamma_d, gamma_d_dot, omega_d,
+                      omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags):
     """Compiled :func:`replace_nominal`: the marker's type picks the code, so the paper's compiles no PX4."""
     kind = _marker_class(controller)
     if kind is Px4Controller:
-        def px4(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
-                tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
-                nominal, parts, memory, flags):
+        def px4(controller, first, state, seen_w, seen_rates, filter_state, step, gamma_d, gamma_d_dot, omega_d,
+                omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags):
             return _control_px4(controller.params, first, state, seen_w, seen_rates, filter_state, step, gamma_d,
                                 gamma_d_dot, omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags)
         return px4
     if kind is PaperController:
-        def paper(controller, first, state, seen_w, seen_rates, filter_state, trig, q_matrix, vehicle, gains, step,
-                  tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory, tau_beta, tau_c,
-                  nominal, parts, memory, flags):
+        def paper(controller, first, state, seen_w, seen_rates, filter_state, step, gamma_d, gamma_d_dot, omega_d,
+                  omega_d_dot, tau_beta, tau_c, nominal, parts, memory, flags):
             return _NOT_LOGGED
         return paper
     return None

@@ -266,9 +266,9 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
                   gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
         nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
                        nominal, parts)
-        logged = replace_nominal(controller, step == 0, state, seen_w, seen_rates, filter_state, trig, q_matrix,
-                                 vehicle, gains, h, tilt, gamma_d, gamma_d_dot, omega_d, omega_d_dot, gamma_memory,
-                                 omega_memory, tau_beta, tau_c, nominal, parts, controller_memory, controller_flags)
+        logged = replace_nominal(controller, step == 0, state, seen_w, seen_rates, filter_state, h, gamma_d,
+                                 gamma_d_dot, omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, controller_memory,
+                                 controller_flags)
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
         lower, upper = reachable(strategy, (motor_speeds[0], motor_speeds[1], motor_speeds[2], motor_speeds[3]),
                                  vehicle, h)

@@ -24,9 +24,9 @@ from quadawc.sim.controllers import PaperController, Px4Controller, controller_m
 from quadawc.sim.layout import N_COLUMNS
 from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dispatch import family
-from quadawc.validate import INT64_MAX
+from quadawc.validate import INT64_MAX, LIMITS, within
 
-__all__ = ["SimulationParams", "pack", "control_params", "log_bytes", "log_rows", "resolve_log", "max_steps",
+__all__ = ["SimulationParams", "pack", "control_params", "log_bytes", "check_log_budget", "log_rows", "resolve_log", "max_steps",
            "time_series_rows"]
 
 
@@ -114,6 +114,12 @@ def log_bytes(scenario: Scenario, log=None) -> int:
     """Bytes of the time series a flight of ``scenario`` keeps with ``log`` (as :func:`quadawc.simulate` takes it)."""
     every, logging = resolve_log(scenario, log)
     return time_series_rows(max_steps(scenario.simulation), every, logging) * N_COLUMNS * 8
+
+
+def check_log_budget(scenario: Scenario, log=None) -> None:
+    """Refuse a flight whose time series, kept with ``log``, exceeds :attr:`LIMITS.log_bytes_per_flight`."""
+    within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
+           "log every k-th step (log=k, simulation.log_every) or log='summary'")
 
 
 def time_series_rows(steps: int, log_every: int, logging: bool) -> int:

@@ -22,7 +22,7 @@ from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, integer, within
 from quadawc.sim.kernel import run_kernel
 from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS
-from quadawc.sim.pack import log_bytes, log_rows, pack, resolve_log
+from quadawc.sim.pack import check_log_budget, log_bytes, log_rows, pack, resolve_log
 from quadawc.sim.result import Result
 
 __all__ = ["simulate", "simulate_batch", "AwcResidualWarning"]
@@ -35,8 +35,7 @@ class AwcResidualWarning(RuntimeWarning):
 def _fly(scenario: Scenario, log) -> Result:
     """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
     log_every, logging = resolve_log(scenario, log)
-    within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
-           "log every k-th step (log=k, simulation.log_every) or log='summary'")
+    check_log_budget(scenario, log)
     args = pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
     data = np.full((log_rows(settings, logging), N_COLUMNS), np.nan)

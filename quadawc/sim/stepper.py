@@ -28,9 +28,9 @@ from quadawc.scenario.scenario import Scenario
 from quadawc.sim.kernel import (CARRY_FLOATS, CARRY_INTEGERS, C_ROWS, C_STEP, C_TERMINATION, F_DISTANCE, F_PATH, F_TIME,
                                 finish_metrics, fly_steps, new_workspace, start_metrics)
 from quadawc.sim.layout import METRICS, M_ROWS, N_COLUMNS, N_METRICS, RUNNING, Termination
-from quadawc.sim.pack import control_params, log_bytes, log_rows, pack, resolve_log
+from quadawc.sim.pack import check_log_budget, control_params, log_rows, pack, resolve_log
 from quadawc.sim.result import Result
-from quadawc.validate import LIMITS, integer, vector, within
+from quadawc.validate import integer, vector
 
 __all__ = ["Flight"]
 
@@ -55,8 +55,7 @@ class Flight:
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
         log_every, logging = resolve_log(scenario, log)
-        within(f"{scenario.name}: log", log_bytes(scenario, log), LIMITS.log_bytes_per_flight, "bytes of time series",
-               "log every k-th step (log=k, simulation.log_every) or log='summary'")
+        check_log_budget(scenario, log)
         self.scenario = scenario
         (initial, self._destination, self._vehicle, self._gains, self._guidance, self._directions, self._world,
          self._wind_table, self._wind_series, self._settings, self._strategy) = pack(scenario, log_every)
