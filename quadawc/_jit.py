@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["jit", "inline_jit", "CACHE_DIR", "SOURCE_DIGEST"]
+__all__ = ["jit", "inline_jit", "by_vehicle", "CACHE_DIR", "SOURCE_DIGEST"]
 
 
 def _source_digest() -> str:
@@ -88,6 +88,63 @@ def inline_jit(function):
     and so can the speed (benchmarks/README.md).
     """
     return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract"})(function)
+
+
+def by_vehicle(quad, rotors):
+    """One function with two bodies, chosen by the type of its argument ``vehicle``.
+
+    ``quad`` (compiled with :func:`jit` or :func:`inline_jit`) runs for the paper's quad-X,
+    :class:`quadawc.model.vehicle.VehicleParams`; ``rotors``, with the same parameter names,
+    for any rotor layout, :class:`quadawc.model.vehicle.RotorParams` (a named tuple whose
+    class has ``multirotor = True``). Compiled, the type picks the body when the caller is
+    typed, so a quad-X flight compiles exactly the code it compiled before layouts existed,
+    and an inlined body stays inlined; with the JIT off, the argument's class picks it at
+    run time.
+    """
+    import inspect
+
+    from numba.extending import overload
+
+    bodies = (getattr(quad, "py_func", quad), getattr(rotors, "py_func", rotors))
+    names = list(inspect.signature(bodies[0]).parameters)
+    if list(inspect.signature(bodies[1]).parameters) != names or "vehicle" not in names:
+        raise TypeError(f"by_vehicle: {bodies[0].__name__} and {bodies[1].__name__} need the same parameters, "
+                        "one of them 'vehicle'")
+    arguments = ", ".join(names)
+    namespace = {"_quad": quad, "_rotors": rotors, "_quad_py": bodies[0], "_rotors_py": bodies[1]}
+    exec(f"def dispatch({arguments}):\n"  # noqa: S102 - fixed source built from a signature
+         f"    return (_rotors if getattr(type(vehicle), 'multirotor', False) else _quad)({arguments})\n"
+         f"def py_dispatch({arguments}):\n"
+         f"    return (_rotors_py if getattr(type(vehicle), 'multirotor', False) else _quad_py)({arguments})\n"
+         f"def call_quad({arguments}):\n    return _quad({arguments})\n"
+         f"def call_rotors({arguments}):\n    return _rotors({arguments})\n", namespace)
+    dispatch = namespace["dispatch"]
+    for function in (dispatch, namespace["py_dispatch"]):
+        function.__name__ = function.__qualname__ = bodies[0].__name__.lstrip("_").removesuffix("_quad")
+        function.__module__ = bodies[0].__module__
+        function.__doc__ = bodies[0].__doc__
+    dispatch.py_func = namespace["py_dispatch"]  # plain Python, as a compiled function's py_func
+    dispatch.quad, dispatch.rotors = quad, rotors  # the two bodies, e.g. to compile one ahead of need
+    if numba.config.DISABLE_JIT:
+        return dispatch
+
+    def implementation(function, body):
+        # An inlined body is inlined as it was; a compiled one is called.
+        inlined = getattr(function, "targetoptions", {}).get("inline") == "always"
+        return body if inlined else namespace["call_quad" if function is quad else "call_rotors"]
+
+    def typing(*types_):
+        vehicle_type = types_[names.index("vehicle")]
+        instance = getattr(vehicle_type, "instance_class", None)
+        if getattr(instance, "multirotor", False):
+            return implementation(rotors, bodies[1])
+        return implementation(quad, bodies[0])
+
+    namespace["_typing"] = typing
+    exec(f"def typing({arguments}):\n    return _typing({arguments})\n", namespace)  # noqa: S102
+    overload(dispatch, jit_options={"error_model": "numpy", "fastmath": {"contract"}}, inline="always")(
+        namespace["typing"])
+    return dispatch
 
 
 def _copy_inlined_blocks_once() -> None:

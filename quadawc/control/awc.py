@@ -40,10 +40,13 @@ the loop's solution the other treatments are.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from quadawc._jit import inline_jit, jit
-from quadawc.model.saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate
+from quadawc._jit import by_vehicle, inline_jit, jit
+from quadawc.model.rotors import MAX_ROTORS
+from quadawc.model.saturation import MIXER_SIGNS, inverse_mixer, mixer, saturate, speed_range
 
 __all__ = ["loop_matrix", "solve_static_awc", "solve_static_awc_into", "solve_static_awc_loop", "awc_residual", "as_tuple4",
            "rows_as_tuples", "box_limits", "vehicle_box", "box_deadzone", "propeller_deadzone", "static_awc", "DEADZONES",
@@ -158,7 +161,7 @@ def _solve_region(region, g, q_nom, lower, upper):
 
 
 @jit
-def awc_residual(nominal, awc, gains, vehicle, lower, upper):
+def _awc_residual_quad(nominal, awc, gains, vehicle, lower, upper):
     """max_i |u_A + K Dz(u_nom + u_A)|_i, the algebraic loop's residual (N, N m).
 
     Takes arrays or 4-tuples.
@@ -172,7 +175,7 @@ def awc_residual(nominal, awc, gains, vehicle, lower, upper):
 
 
 @jit
-def solve_static_awc_loop(nominal, gains, g, vehicle, lower, upper, guess):
+def _solve_static_awc_loop_quad(nominal, gains, g, vehicle, lower, upper, guess):
     """Solve u_A = -K Dz(u_nom + u_A) exactly (Remark 4.1), on tuples.
 
     The deadzone is that of the squared propeller speeds clipped to ``[lower, upper]``
@@ -287,7 +290,7 @@ def solve_static_awc(nominal, gains, vehicle, out):
 
 
 @jit
-def box_limits(lower, upper, vehicle):
+def _box_limits_quad(lower, upper, vehicle):
     """The box of the channel limits: each channel's range over the squared speeds' box.
 
     With q_i in [lower_i, upper_i] ((rad/s)^2) and the mixer (64), T = k sum q_i,
@@ -313,7 +316,7 @@ def vehicle_box(vehicle) -> tuple[tuple[float, ...], tuple[float, ...]]:
     Runs the compiled function's plain-Python body: one formula, nothing to compile.
     """
     params = vehicle.params()
-    lower, upper = getattr(box_limits, "py_func", box_limits)((0.0,) * 4, (params.max_squared_speed,) * 4, params)
+    lower, upper = getattr(box_limits, "py_func", box_limits)(*getattr(speed_range, "py_func", speed_range)(params), params)
     return tuple(float(v) for v in lower), tuple(float(v) for v in upper)
 
 
@@ -325,7 +328,7 @@ def box_deadzone(v, box_lower, box_upper):
 
 
 @jit
-def propeller_deadzone(v, vehicle, lower, upper):
+def _propeller_deadzone_quad(v, vehicle, lower, upper):
     """Dz(v) = v - M clip(M^-1 v), the coupled deadzone of Remark 4.2 (4-tuples; N, N m).
 
     Computed as M (q - clip(q)), exactly zero where no squared speed is clipped.
@@ -398,6 +401,188 @@ def static_awc(nominal, gains, g, vehicle, lower, upper, box_lower, box_upper, d
     residual = max(abs(awc[0] + gains[0] * r[0]), abs(awc[1] + gains[1] * r[1]), abs(awc[2] + gains[2] * r[2]),
                    abs(awc[3] + gains[3] * r[3]), 0.0)
     return residual, awc, guess
+
+
+# ------------------------------------------------------------------ any rotor layout
+# The same functions for a vehicle of any rotor layout (RotorParams: N rotors in
+# MAX_ROTORS slots, u = B q, q = A u with A = pinv(B)). The loop is solved in the wrench's
+# four coordinates: in a region with the saturated rotors' 0/1 diagonal D and their limits
+# r, clip(A v) = (I - D) A v + D r, and since B A = I, Dz(v) = v - B clip(A v) = B D (A v - r);
+# the loop v + K Dz(v) = u_nom, v = u_nom + u_A, is then (I + K B D A) v = u_nom + K B D r,
+# a 4 x 4 system whatever N. For the quad-X this is the loop above, in other coordinates.
+
+
+@inline_jit
+def _excess(q, lower, upper, i):
+    """q_i - clip(q_i): what rotor ``i``'s squared speed asks beyond its bounds."""
+    return q[i] - saturate(q[i], lower[i], upper[i])
+
+
+@jit
+def _excess_wrench(q, lower, upper, vehicle):
+    """B (q - clip(q)), the wrench the rotors cannot deliver of the squared speeds ``q`` (MAX_ROTORS slots)."""
+    b = vehicle.effectiveness
+    t, r, p, y = 0.0, 0.0, 0.0, 0.0
+    for i in range(MAX_ROTORS):
+        e = _excess(q, lower, upper, i)
+        t += b[i] * e
+        r += b[MAX_ROTORS + i] * e
+        p += b[2 * MAX_ROTORS + i] * e
+        y += b[3 * MAX_ROTORS + i] * e
+    return t, r, p, y
+
+
+@jit
+def _awc_residual_rotors(nominal, awc, gains, vehicle, lower, upper):
+    t0, t1, t2, t3 = nominal[0] + awc[0], nominal[1] + awc[1], nominal[2] + awc[2], nominal[3] + awc[3]
+    d0, d1, d2, d3 = _excess_wrench(inverse_mixer(t0, t1, t2, t3, vehicle), lower, upper, vehicle)
+    return max(abs(awc[0] + gains[0] * d0), abs(awc[1] + gains[1] * d1), abs(awc[2] + gains[2] * d2),
+               abs(awc[3] + gains[3] * d3), 0.0)
+
+
+@jit
+def _propeller_deadzone_rotors(v, vehicle, lower, upper):
+    return _excess_wrench(inverse_mixer(v[0], v[1], v[2], v[3], vehicle), lower, upper, vehicle)
+
+
+@jit
+def _box_limits_rotors(lower, upper, vehicle):
+    b = vehicle.effectiveness
+    lo = [0.0, 0.0, 0.0, 0.0]
+    hi = [0.0, 0.0, 0.0, 0.0]
+    for c in range(4):
+        for i in range(MAX_ROTORS):
+            e = b[c * MAX_ROTORS + i]
+            lo[c] += min(e * lower[i], e * upper[i])
+            hi[c] += max(e * lower[i], e * upper[i])
+    return (lo[0], lo[1], lo[2], lo[3]), (hi[0], hi[1], hi[2], hi[3])
+
+
+@jit
+def _region_masks(q, lower, upper):
+    """The rotors below their lower and above their upper bound, as two bit masks (bit i: rotor i)."""
+    below, above = 0, 0
+    for i in range(MAX_ROTORS):
+        region = _region_of(q[i], lower[i], upper[i])
+        if region == -1:
+            below |= 1 << i
+        elif region == 1:
+            above |= 1 << i
+    return below, above
+
+
+@jit
+def _solve_masks(below, above, nominal, gains, vehicle, lower, upper, system):
+    """Solve (I + K B D A) v = u_nom + K B D r in the region of the masks; returns (solved, v).
+
+    Gaussian elimination with partial pivoting on ``system`` (4 x 5 scratch); ``solved`` is
+    False for a singular system.
+    """
+    a, b = vehicle.allocation, vehicle.effectiveness
+    for c in range(4):
+        for j in range(4):
+            system[c, j] = 1.0 if c == j else 0.0
+        system[c, 4] = nominal[c]
+    for i in range(MAX_ROTORS):
+        bit = 1 << i
+        if not (below & bit or above & bit):
+            continue
+        r = lower[i] if below & bit else upper[i]
+        for c in range(4):
+            kb = gains[c] * b[c * MAX_ROTORS + i]  # (K B D)_ci
+            for j in range(4):
+                system[c, j] += kb * a[4 * i + j]
+            system[c, 4] += kb * r
+    for col in range(4):
+        pivot = col
+        for row in range(col + 1, 4):
+            if abs(system[row, col]) > abs(system[pivot, col]):
+                pivot = row
+        if system[pivot, col] == 0.0 or not abs(system[pivot, col]) < math.inf:
+            return False, (0.0, 0.0, 0.0, 0.0)
+        if pivot != col:
+            for j in range(5):
+                system[col, j], system[pivot, j] = system[pivot, j], system[col, j]
+        for row in range(col + 1, 4):
+            factor = system[row, col] / system[col, col]
+            for j in range(col, 5):
+                system[row, j] -= factor * system[col, j]
+    v = [0.0, 0.0, 0.0, 0.0]
+    for row in range(3, -1, -1):
+        acc = system[row, 4]
+        for j in range(row + 1, 4):
+            acc -= system[row, j] * v[j]
+        v[row] = acc / system[row, row]
+    return True, (v[0], v[1], v[2], v[3])
+
+
+@jit
+def _masks_agree(q, below, above, lower, upper, tolerance):
+    """Whether every rotor's ``q`` lies in the region the masks give it (within ``tolerance``)."""
+    for i in range(MAX_ROTORS):
+        bit = 1 << i
+        region = -1 if below & bit else (1 if above & bit else 0)
+        if not _agrees(q[i], region, lower[i], upper[i], tolerance):
+            return False
+    return True
+
+
+@jit
+def _solve_static_awc_loop_rotors(nominal, gains, g, vehicle, lower, upper, guess):
+    """:func:`solve_static_awc_loop` for any rotor layout; ``g`` is not used, the region is two bit masks.
+
+    ``guess`` and the region returned are (rotors below their bounds, rotors above, 0, 0),
+    bit i for rotor i. The active-set iteration runs as for the quad-X; if it does not
+    settle, every one of the 3^N regions is tried in turn.
+    """
+    q_nom = inverse_mixer(nominal[0], nominal[1], nominal[2], nominal[3], vehicle)
+    feasible = True
+    for i in range(MAX_ROTORS):
+        if q_nom[i] < lower[i] or q_nom[i] > upper[i]:
+            feasible = False
+    if feasible:
+        return 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0, 0, 0)
+    below, above = guess[0], guess[1]
+    if below == 0 and above == 0:
+        below, above = _region_masks(q_nom, lower, upper)
+    tolerance = 1e-9 * vehicle.max_squared_speed
+    system = np.empty((4, 5))
+    regions = 3 ** vehicle.rotors
+    v = nominal
+    q = q_nom
+    attempt = 0
+    while attempt < 8 + regions:
+        if attempt >= 8:
+            c = attempt - 8
+            below, above = 0, 0
+            for i in range(vehicle.rotors):
+                digit = c % 3
+                c //= 3
+                if digit == 0:
+                    below |= 1 << i
+                elif digit == 2:
+                    above |= 1 << i
+        solved, v = _solve_masks(below, above, nominal, gains, vehicle, lower, upper, system)
+        if solved:
+            q = inverse_mixer(v[0], v[1], v[2], v[3], vehicle)
+            if _masks_agree(q, below, above, lower, upper, tolerance):
+                break
+        if attempt < 8:
+            if not solved:
+                attempt = 8
+                continue
+            below, above = _region_masks(q, lower, upper)
+        attempt += 1
+    # u_A = -K Dz(u_nom + u_A) = -K B (q - clip(q)): exactly zero where nothing saturates.
+    d0, d1, d2, d3 = _excess_wrench(q, lower, upper, vehicle)
+    awc = (-gains[0] * d0, -gains[1] * d1, -gains[2] * d2, -gains[3] * d3)
+    return awc_residual(nominal, awc, gains, vehicle, lower, upper), awc, (below, above, 0, 0)
+
+
+awc_residual = by_vehicle(_awc_residual_quad, _awc_residual_rotors)
+solve_static_awc_loop = by_vehicle(_solve_static_awc_loop_quad, _solve_static_awc_loop_rotors)
+box_limits = by_vehicle(_box_limits_quad, _box_limits_rotors)
+propeller_deadzone = by_vehicle(_propeller_deadzone_quad, _propeller_deadzone_rotors)
 
 
 def general_loop_matrix(mixer: np.ndarray, gain: np.ndarray) -> np.ndarray:

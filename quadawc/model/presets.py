@@ -315,4 +315,9 @@ def format_presets() -> str:
     for item in PRESETS.values():
         lines.append(f"{item.name}: {item.description}")
         lines += [f"  {s.url}" for s in item.sources] or ["  quadawc.model.vehicle.Vehicle() (the paper, Section 4)"]
+    from quadawc.model.rotors import ROTOR_LAYOUTS
+
+    layouts = ", ".join(f"{name} ({layout.rotors})" for name, layout in ROTOR_LAYOUTS.items())
+    lines += ["", f"Every preset is a quad-X; [vehicle] rotor_layout = one of {layouts} rotors, or positions and "
+              "spins of one's own, flies it with another layout (docs/rotors.md)."]
     return "\n".join(lines)

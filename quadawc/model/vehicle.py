@@ -12,10 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from quadawc.model.rotors import MAX_ROTORS, QUAD_X, ROTOR_LAYOUTS, RotorLayout, rotor_layout
 from quadawc.model.saturation import MIXER_SIGNS, hover_squared_speed
 from quadawc.validate import non_negative, number, positive, vector
 
-__all__ = ["Vehicle", "VehicleParams"]
+__all__ = ["Vehicle", "VehicleParams", "RotorParams"]
 
 
 class VehicleParams(NamedTuple):
@@ -33,6 +34,36 @@ class VehicleParams(NamedTuple):
     radius: float  # m
     motor_time_constant: float  # s, 0 for instantaneous propellers
     max_propeller_acceleration: float  # rad/s^2, inf for no rate limit
+
+
+class RotorParams(NamedTuple):
+    """A vehicle of any rotor layout as the compiled kernel sees it: :class:`VehicleParams`'s fields, then its rotors.
+
+    Per-rotor values are tuples of :data:`quadawc.model.rotors.MAX_ROTORS` slots; the slots
+    past ``rotors`` have zero effectiveness, zero allocation and a zero limit, so that they
+    never turn and never act. Matrices are flattened row by row.
+    """
+
+    mass: float
+    arm_length: float
+    thrust_coefficient: float
+    drag_coefficient: float
+    max_squared_speed: float  # (rad/s)^2, w_max^2 of a sound rotor
+    inertia_x: float
+    inertia_y: float
+    inertia_z: float
+    gravity: float
+    radius: float
+    motor_time_constant: float
+    max_propeller_acceleration: float
+    rotors: int  # N
+    effectiveness: tuple  # B, 4 x MAX_ROTORS: [T, tau1, tau2, tau3] per squared speed (N, N m per (rad/s)^2)
+    allocation: tuple  # A = pinv(B), MAX_ROTORS x 4: squared speeds per unit wrench, eq. (63)
+    limits: tuple  # MAX_ROTORS: each rotor's largest squared speed now ((rad/s)^2; 0 for a failed rotor)
+    aware_allocation: tuple  # MAX_ROTORS x 4: pinv of B without the failed rotors (what PX4's allocator uses)
+
+    #: Read by :func:`quadawc._jit.by_vehicle`: this type selects the N-rotor bodies.
+    multirotor = True
 
 
 @dataclass(frozen=True)
@@ -64,6 +95,10 @@ class Vehicle:
         0 (the paper) for propellers that follow at once.
     max_propeller_acceleration_rad_s2 : float
         Rate limit |w_i'| <= this (rad/s^2); ``inf`` (the paper) for none.
+    rotor_layout : str or RotorLayout
+        Where the rotors are and how they spin (:mod:`quadawc.model.rotors`): ``"quad-x"``
+        (the paper's), ``"quad-plus"``, ``"hexa-x"``, ``"octo-x"`` or a layout of one's own,
+        4 to 8 rotors. Every rotor has the coefficients k and b and the limit w_max above.
     """
 
     mass_kg: float = 1.01
@@ -76,15 +111,19 @@ class Vehicle:
     radius_m: float = 0.2
     motor_time_constant_s: float = 0.0
     max_propeller_acceleration_rad_s2: float = math.inf
+    rotor_layout: str | RotorLayout = "quad-x"
 
     def __post_init__(self) -> None:
+        layout = rotor_layout(self.rotor_layout)  # a ValueError names the field
+        # A layout that ships is kept by its name (what a scenario file and a report show).
+        object.__setattr__(self, "rotor_layout", layout.name if ROTOR_LAYOUTS.get(layout.name) == layout else layout)
         object.__setattr__(self, "motor_time_constant_s", non_negative("motor_time_constant_s",
                                                                        self.motor_time_constant_s))
         rate = number("max_propeller_acceleration_rad_s2", self.max_propeller_acceleration_rad_s2, minimum=0.0,
                       strict=True, finite=False)  # inf: no rate limit
         object.__setattr__(self, "max_propeller_acceleration_rad_s2", rate)
         for field in fields(self):
-            if field.name in ("motor_time_constant_s", "max_propeller_acceleration_rad_s2"):
+            if field.name in ("motor_time_constant_s", "max_propeller_acceleration_rad_s2", "rotor_layout"):
                 continue
             value = getattr(self, field.name)
             if field.name == "inertia_kg_m2":
@@ -97,7 +136,7 @@ class Vehicle:
                     raise ValueError(f"{field.name}: expected a number, got {value!r}")
                 object.__setattr__(self, field.name, positive(field.name, value))
         w_max = self.max_propeller_speed_rad_s
-        if not math.isfinite(4.0 * self.thrust_coefficient * w_max * w_max):  # w_max ** 2 would raise instead
+        if not math.isfinite(MAX_ROTORS * self.thrust_coefficient * w_max * w_max):  # w_max ** 2 would raise instead
             raise ValueError(f"max_propeller_speed_rad_s: {self.max_propeller_speed_rad_s!r} rad/s gives a thrust that "
                              "is not a finite number")
 
@@ -108,20 +147,40 @@ class Vehicle:
         return np.diag(self.inertia_kg_m2)
 
     @property
-    def mixer(self) -> np.ndarray:
-        """Map M = diag(k, k l, k l, b) H from squared propeller speeds to [T, tau1, tau2, tau3], eq. (64)/(7).
+    def layout(self) -> RotorLayout:
+        """The :class:`~quadawc.model.rotors.RotorLayout` of ``rotor_layout``."""
+        return rotor_layout(self.rotor_layout)
 
-        H is :data:`quadawc.model.saturation.MIXER_SIGNS`, the one statement of the rotor layout.
+    @property
+    def rotors(self) -> int:
+        """N, the number of rotors."""
+        return self.layout.rotors
+
+    @property
+    def is_quad_x(self) -> bool:
+        """Whether the rotors are the paper's quad-X, which the kernel flies with eqs. (63)-(64) written out."""
+        return self.layout == QUAD_X
+
+    @property
+    def mixer(self) -> np.ndarray:
+        """Map M from squared propeller speeds to [T, tau1, tau2, tau3], eq. (64)/(7): shape (4, N).
+
+        For the quad-X, M = diag(k, k l, k l, b) H with H :data:`quadawc.model.saturation.MIXER_SIGNS`;
+        for another layout, its effectiveness matrix B (:mod:`quadawc.model.rotors`).
         """
         k, l, b = self.thrust_coefficient, self.arm_length_m, self.drag_coefficient
-        return np.diag([k, k * l, k * l, b]) @ MIXER_SIGNS
+        if self.is_quad_x:
+            return np.diag([k, k * l, k * l, b]) @ MIXER_SIGNS
+        return self.layout.effectiveness(k, l, b)
 
     @property
     def inverse_mixer(self) -> np.ndarray:
-        """M^-1 = H' diag(1/k, 1/(k l), 1/(k l), 1/b) / 4 (H H' = 4 I), eq. (63)."""
+        """M^-1 = H' diag(1/k, 1/(k l), 1/(k l), 1/b) / 4 (H H' = 4 I), eq. (63); pinv(B), shape (N, 4), for another layout."""
         k, l, b = self.thrust_coefficient, self.arm_length_m, self.drag_coefficient
         kl = k * l
-        return 0.25 * (MIXER_SIGNS.T @ np.diag([1 / k, 1 / kl, 1 / kl, 1 / b]))
+        if self.is_quad_x:
+            return 0.25 * (MIXER_SIGNS.T @ np.diag([1 / k, 1 / kl, 1 / kl, 1 / b]))
+        return self.layout.allocation(k, l, b)
 
     @property
     def hover_thrust_n(self) -> float:
@@ -130,7 +189,7 @@ class Vehicle:
 
     @property
     def hover_propeller_speed_rad_s(self) -> float:
-        """Equal propeller speed that holds hover, sqrt(m g / (4 k)) (rad/s); :func:`quadawc.model.saturation.hover_squared_speed`."""
+        """Equal propeller speed that holds hover, sqrt(m g / (N k)) (rad/s); :func:`quadawc.model.saturation.hover_squared_speed`."""
         return math.sqrt(getattr(hover_squared_speed, "py_func", hover_squared_speed)(self.params()))
 
     @property
@@ -140,11 +199,36 @@ class Vehicle:
 
     @property
     def max_thrust_n(self) -> float:
-        """Total thrust with all propellers at the limit, 4 k w_max^2 (N)."""
-        return 4.0 * self.max_propeller_thrust_n
+        """Total thrust with all propellers at the limit, N k w_max^2 (N)."""
+        return self.rotors * self.max_propeller_thrust_n
 
-    def params(self) -> VehicleParams:
-        """The parameters as the compiled kernel takes them."""
+    def params(self) -> VehicleParams | RotorParams:
+        """The parameters as the compiled kernel takes them: :class:`VehicleParams` for the quad-X, else :meth:`rotor_params`."""
+        if not self.is_quad_x:
+            return self.rotor_params()
+        return self._quad_params()
+
+    def rotor_params(self, speed_limits: tuple[float, ...] | None = None) -> RotorParams:
+        """:class:`RotorParams` of this vehicle, whatever its layout (the quad-X's too).
+
+        ``speed_limits`` (one per rotor, rad/s) are the rotors' largest speeds now, w_max
+        for a sound rotor and less for a limited or failed one (0); default all w_max.
+        PX4's allocator (``aware_allocation``) leaves the rotors limited to 0 out.
+        """
+        n, k, l, b = self.rotors, float(self.thrust_coefficient), float(self.arm_length_m), float(self.drag_coefficient)
+        w_max = float(self.max_propeller_speed_rad_s)
+        limits = [w_max] * n if speed_limits is None else [float(v) for v in speed_limits]
+        effectiveness = np.zeros((4, MAX_ROTORS))
+        effectiveness[:, :n] = self.mixer
+        allocation = np.zeros((MAX_ROTORS, 4))
+        allocation[:n] = self.inverse_mixer
+        aware = np.zeros((MAX_ROTORS, 4))
+        aware[:n] = self.layout.allocation(k, l, b, tuple(i for i, v in enumerate(limits) if v <= 0.0))
+        squared = tuple(min(v, w_max) ** 2 for v in limits) + (0.0,) * (MAX_ROTORS - n)
+        return RotorParams(*self._quad_params(), n, tuple(effectiveness.ravel().tolist()),
+                           tuple(allocation.ravel().tolist()), squared, tuple(aware.ravel().tolist()))
+
+    def _quad_params(self) -> VehicleParams:
         jx, jy, jz = self.inertia_kg_m2
         return VehicleParams(
             float(self.mass_kg),

@@ -7,7 +7,8 @@ A scenario file has top-level keys ``name``, ``case`` (1, 2 or 3: a shortcut for
 ``destination_m``, ``ground_z_m`` (the ground plane's z in m, k down; no ground when absent), ``vehicle`` (a preset's
 name, ``vehicle = "crazyflie-2"``: :data:`quadawc.model.presets.PRESETS`, ``docs/vehicles.md``), and the tables
 ``[vehicle]`` (its fields; with ``preset = "..."`` the fields given change that preset's), ``[gains]``, ``[guidance]``,
-``[sensor]``, ``[simulation]``, ``[controller_options]`` (PX4's anti-windup switches,
+``[sensor]``, ``[simulation]``, ``[controller_options]``, ``[[motor_failures]]`` (``rotor``, ``time_s``,
+``speed_fraction``: :class:`~quadawc.scenario.scenario.MotorFailure`) (PX4's anti-windup switches,
 :class:`~quadawc.scenario.scenario.ControllerOptions`) (``gains = "design"`` instead of a ``[gains]`` table asks for
 AWC gains designed for the coupled saturation and the scenario's ``awc_deadzone``, certified
 by the LMIs: :func:`quadawc.design.gains.saturation_designed_gains`), ``[[obstacles]]`` (each with
@@ -28,15 +29,17 @@ import typing
 from pathlib import Path
 from typing import Any, Callable
 
-from quadawc.scenario.scenario import AWC_DEADZONES, ControllerOptions, Gains, Guidance, Scenario, Simulation, paper_case
+from quadawc.scenario.scenario import (AWC_DEADZONES, ControllerOptions, Gains, Guidance, MotorFailure, Scenario,
+                                       Simulation, paper_case)
 from quadawc.validate import annotated, choice, integer, kind, shown
 from quadawc.model.sensor import Sensor
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.presets import PRESETS, preset
+from quadawc.model.rotors import ROTOR_LAYOUTS, RotorLayout
 from quadawc.model.wind import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust
 from quadawc.model.world import Box, Cylinder, Sphere
 
-__all__ = ["ConfigError", "load_scenario", "load_vehicle", "build_vehicle", "scenario_from_dict", "read_toml",
+__all__ = ["ConfigError", "load_scenario", "load_vehicle", "build_vehicle", "build_rotor_layout", "scenario_from_dict", "read_toml",
            "read_text", "build_list", "OBSTACLE_KINDS", "WIND_KINDS"]
 
 
@@ -56,7 +59,7 @@ OBSTACLE_KINDS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder}
 WIND_KINDS = {"rectangular_gust": RectangularGust, "constant": ConstantWind, "one_minus_cosine": OneMinusCosineGust,
               "dryden": DrydenTurbulence}
 _TOP_LEVEL = {"name", "case", "saturation", "strategy", "awc_deadzone", "awc_loop", "awc_box_limits", "start_m",
-              "destination_m", "ground_z_m", "controller", "obstacles", "wind", *_TABLES}
+              "destination_m", "ground_z_m", "controller", "obstacles", "wind", "motor_failures", *_TABLES}
 
 
 def _build(cls: type, table: Any, where: str, skip: tuple[str, ...] = (), base: Any = None) -> Any:
@@ -160,7 +163,39 @@ def build_vehicle(value: Any, where: str = "vehicle") -> Vehicle:
             base = preset(value["preset"], f"{where}.preset")
         except ValueError as error:
             raise ConfigError(str(error)) from None
-    return _build(Vehicle, value, where, skip=("preset",), base=base)
+    vehicle = _build(Vehicle, value, where, skip=("preset", "rotor_layout"), base=base)
+    if "rotor_layout" in value:
+        layout = build_rotor_layout(value["rotor_layout"], f"{where}.rotor_layout")
+        try:
+            vehicle = dataclasses.replace(vehicle, rotor_layout=layout)
+        except ValueError as error:
+            raise ConfigError(f"{where}.{error}") from None
+    return vehicle
+
+
+def build_rotor_layout(value: Any, where: str = "vehicle.rotor_layout") -> str | RotorLayout:
+    """A vehicle's ``rotor_layout``: a name of :data:`quadawc.model.rotors.ROTOR_LAYOUTS`, or a table
+    ``{positions = [[x, y], ...], spins = [1, -1, ...], name = "..."}`` (positions in arm lengths)."""
+    if isinstance(value, str):
+        if value not in ROTOR_LAYOUTS:
+            raise ConfigError(f"{where}: expected one of {', '.join(map(repr, ROTOR_LAYOUTS))} or a table of "
+                              f"positions and spins, got {shown(value)}")
+        return value
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: expected a layout's name or a table of positions and spins, got {kind(value)} "
+                          f"{shown(value)}")
+    for key in value:
+        if key not in ("name", "positions", "spins"):
+            raise ConfigError(f"{where}: unknown key {key!r}; expected one of name, positions, spins")
+    for key in ("positions", "spins"):
+        if key not in value:
+            raise ConfigError(f"{where}: missing key {key!r} (a rotor layout needs positions and spins)")
+    try:
+        return RotorLayout(value.get("name", "custom"), value["positions"], value["spins"])
+    except ValueError as error:
+        message = str(error)
+        raise ConfigError(f"{where}{message.removeprefix('rotor_layout')}" if message.startswith("rotor_layout")
+                          else f"{where}: {message}") from None
 
 
 def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
@@ -209,6 +244,12 @@ def _scenario(data: dict, prefix: str) -> Scenario:
 
     if "obstacles" in data:
         parts["obstacles"] = build_list(data["obstacles"], OBSTACLE_KINDS, "obstacles")
+    if "motor_failures" in data:
+        failures = data["motor_failures"]
+        if not isinstance(failures, list):
+            raise ConfigError(f"motor_failures: expected an array of tables ([[motor_failures]]), got {kind(failures)}")
+        parts["motor_failures"] = tuple(_build(MotorFailure, item, f"motor_failures[{i}]")
+                                        for i, item in enumerate(failures))
     if "wind" in data:
         parts["wind"] = build_list(data["wind"], WIND_KINDS, "wind", gust_magnitude)
     for key, annotation in (("name", str), ("saturation", bool), ("strategy", str), ("awc_deadzone", str),

@@ -25,7 +25,7 @@ from quadawc.model.world import Box, Cylinder, Obstacle, Sphere, encode_world, s
 #: The compiled function's plain-Python body: validating a scenario compiles nothing.
 _signed_distance = getattr(signed_distance, "py_func", signed_distance)
 
-__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
+__all__ = ["Gains", "Guidance", "Simulation", "Scenario", "MotorFailure", "STRATEGIES", "AWC_DEADZONES", "AWC_LOOPS", "WindModel",
            "PaperCase", "PAPER_CASES", "paper_case", "CONTROLLERS", "ControllerOptions"]
 
 #: Saturation-handling strategies available to a run (with ``saturation=True``).
@@ -192,6 +192,36 @@ class ControllerOptions:
 
 
 @dataclass(frozen=True)
+class MotorFailure:
+    """A rotor that fails, or is limited, from a moment of the flight on: a scenario event.
+
+    Parameters
+    ----------
+    rotor : int
+        Which rotor, 1 to N in the layout's numbering (:mod:`quadawc.model.rotors`).
+    time_s : float
+        From when (s); it takes effect at the first control step at or after it.
+    speed_fraction : float
+        The rotor's speed limit from then on, as a fraction of w_max: 0 (default) stops it,
+        0.5 halves its speed (a quarter of its thrust). The plant clips the rotor to it;
+        PX4's allocator leaves a stopped rotor out of its allocation (its failure handling)
+        and bounds a limited one; the paper's laws and AWC do not know of it.
+    """
+
+    rotor: int
+    time_s: float
+    speed_fraction: float = 0.0
+
+    def __post_init__(self) -> None:
+        integer("rotor", self.rotor, minimum=1)
+        object.__setattr__(self, "time_s", non_negative("time_s", self.time_s))
+        fraction = number("speed_fraction", self.speed_fraction, minimum=0.0)
+        if fraction > 1.0:
+            raise ValueError(f"speed_fraction: expected a fraction of w_max in [0, 1], got {fraction!r}")
+        object.__setattr__(self, "speed_fraction", float(fraction))
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One flight: vehicle, control, guidance, sensing, world, wind and mission.
 
@@ -246,6 +276,8 @@ class Scenario:
         velocity command (``docs/px4_cascade.md``). Either runs with every strategy.
     controller_options : ControllerOptions
         Switches of the controller's own anti-windup (PX4's integrator freezing).
+    motor_failures : tuple of MotorFailure
+        Rotors that fail or are limited during the flight, each from its own moment.
     """
 
     name: str = "scenario"
@@ -266,6 +298,7 @@ class Scenario:
     simulation: Simulation = field(default_factory=Simulation)
     controller: str = "paper"
     controller_options: ControllerOptions = field(default_factory=ControllerOptions)
+    motor_failures: tuple[MotorFailure, ...] = ()
 
     def __post_init__(self) -> None:
         for part, cls in (("vehicle", Vehicle), ("gains", Gains), ("guidance", Guidance), ("sensor", Sensor),
@@ -294,6 +327,18 @@ class Scenario:
                 raise ValueError(f"wind[{i}]: expected a wind model, got {shown(model)}")
         boolean("saturation", self.saturation)
         choice("strategy", self.strategy, STRATEGIES)
+        if not isinstance(self.motor_failures, (tuple, list)):
+            raise ValueError(f"motor_failures: expected a sequence of MotorFailure, got {shown(self.motor_failures)}")
+        object.__setattr__(self, "motor_failures", tuple(self.motor_failures))
+        for i, failure in enumerate(self.motor_failures):
+            if not isinstance(failure, MotorFailure):
+                raise ValueError(f"motor_failures[{i}]: expected a MotorFailure, got {shown(failure)}")
+            if failure.rotor > self.vehicle.rotors:
+                raise ValueError(f"motor_failures[{i}].rotor: {failure.rotor} is not a rotor of the vehicle's "
+                                 f"{self.vehicle.layout.name} layout (rotors 1 to {self.vehicle.rotors})")
+        if self.strategy.startswith("betaflight") and (not self.vehicle.is_quad_x or self.motor_failures):
+            raise ValueError(f"strategy: {self.strategy}'s mixer is ported for the quad-X with all its rotors only; "
+                             f"use px4 for the {self.vehicle.layout.name} layout or a failed motor")
         choice("controller", self.controller, CONTROLLERS)
         choice("awc_deadzone", self.awc_deadzone, AWC_DEADZONES)
         choice("awc_loop", self.awc_loop, AWC_LOOPS)

@@ -36,7 +36,7 @@ import numpy as np
 from quadawc._jit import jit
 from quadawc.control.guidance import filter_step, repulsive_velocity
 from quadawc.model.actuators import has_motor_dynamics
-from quadawc.model.saturation import hover_squared_speed, squared_speeds_from_wrench
+from quadawc.model.saturation import hover_squared_speed, rotor_limit, rotor_slots, rotor_tuple, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
 from quadawc.model.wind import tabulate_wind
 from quadawc.sim.controllers import CONTROLLER_FLOATS, CONTROLLER_INTEGERS, replace_nominal, saturation_feedback
@@ -46,7 +46,7 @@ from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, lag
                                 reference, sense, terminate)
 from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, observe, reachable
 
-__all__ = ["run_kernel", "fly_steps", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK",
+__all__ = ["run_kernel", "fly_steps", "fly_schedule", "run_schedule", "Workspace", "new_workspace", "start_metrics", "finish_metrics", "WIND_BLOCK",
            "CARRY_INTEGERS", "CARRY_FLOATS", "C_POINTS", "C_INSIDE", "C_ROWS", "C_STEP", "C_REGION", "C_TERMINATION",
            "F_PATH", "F_X_AW", "F_TIME", "F_DISTANCE"]
 
@@ -70,7 +70,9 @@ class Workspace(NamedTuple):
     * ``derivative_memory`` (2, 3): the filtered differentiators' states, of Gamma_d and of omega_d;
     * ``torques`` (2, 3): tau_beta, tau_c (N m);
     * ``wrenches`` (3, 4): commanded, delivered, AWC terms (N, N m);
-    * ``squared`` (3, 4): squared propeller speeds of the nominal wrench, commanded, delivered ((rad/s)^2).
+    * ``squared`` (3, n): squared propeller speeds of the nominal wrench, commanded, delivered ((rad/s)^2),
+      n the vehicle's :func:`~quadawc.model.saturation.rotor_slots` (4 for the quad-X), as
+      ``motor_speeds`` and ``target_speeds``.
 
     The strategy's own state (the dynamic AWC's x_aw) and the static AWC's region are
     4-tuples the kernel carries from step to step.
@@ -107,16 +109,22 @@ class Workspace(NamedTuple):
 def new_workspace(initial_state, n_rays, substeps, seed, vehicle):
     """The :class:`Workspace` of a flight from ``initial_state`` with ``n_rays`` sensor rays.
 
-    The vehicle starts in hover: its propellers at the hover speed (within w_max).
+    The vehicle starts in hover: its propellers at the hover speed (within w_max); the
+    slots of a layout past its rotors at 0.
     """
     rng = np.empty(1, dtype=np.int64)
     rng[0] = seed % 2147483646 + 1
     hover_speed = math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed))
+    n = rotor_slots(vehicle)
+    motor_speeds = np.full(n, hover_speed)
+    for i in range(n):
+        if rotor_limit(vehicle, i) <= 0.0:  # no rotor in this slot
+            motor_speeds[i] = 0.0
     return Workspace(
         initial_state.copy(), initial_state[0:3].copy(), np.empty((3, 3)), np.empty((3, 3)), np.empty((n_rays, 3)),
         np.empty((n_rays, 3)), np.empty((SCAN_WORK_ROWS, n_rays)), rng, np.zeros((3, 3)), np.zeros((3, 4)),
         np.empty(4), np.empty((4, 3)), np.empty((2, 3)), np.empty((2, 3)), np.empty(4), np.empty(8), np.zeros((3, 4)),
-        np.zeros((3, 4)), np.full(4, hover_speed), np.empty(4), np.zeros(3), np.empty(WORK_SIZE),
+        np.zeros((3, n)), motor_speeds, np.empty(n), np.zeros(3), np.empty(WORK_SIZE),
         np.empty((WIND_BLOCK * substeps, 3)), np.zeros(CONTROLLER_FLOATS),
         np.zeros(CONTROLLER_INTEGERS, dtype=np.int64),
     )
@@ -270,12 +278,11 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
                                  gamma_d_dot, omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, controller_memory,
                                  controller_flags)
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
-        lower, upper = reachable(strategy, (motor_speeds[0], motor_speeds[1], motor_speeds[2], motor_speeds[3]),
-                                 vehicle, h)
+        lower, upper = reachable(strategy, rotor_tuple(motor_speeds, vehicle), vehicle, h)
         residual, change, wanted, region = command(
             strategy, settings.saturation, (nominal[0], nominal[1], nominal[2], nominal[3]),
-            (nominal_squared[0], nominal_squared[1], nominal_squared[2], nominal_squared[3]), vehicle, gains, lower,
-            upper, x_aw, tilt, work, region, (awc[0], awc[1], awc[2], awc[3]))
+            rotor_tuple(nominal_squared, vehicle), vehicle, gains, lower, upper, x_aw, tilt, work, region,
+            (awc[0], awc[1], awc[2], awc[3]))
         actuate(settings.saturation, nominal, change, wanted, vehicle, awc, squared_cmd, commanded, squared_now)
         if motors:  # the propellers move towards the command over the first substep
             lag(motor_speeds, target_speeds, squared_now, vehicle, substep)
@@ -288,8 +295,8 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
             wind[i] = wind_block[block_row, i]
         distance = math.sqrt((state[0] - destination[0]) ** 2 + (state[1] - destination[1]) ** 2
                              + (state[2] - destination[2]) ** 2)
-        measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle.max_squared_speed,
-                residual, gap, rotation[2, 2])
+        measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle, residual, gap,
+                rotation[2, 2])
         termination = terminate(state, distance, gap, step, settings.max_steps, settings.goal_tolerance)
         if logging and (step % settings.log_every == 0 or termination != RUNNING):  # and the last step
             log_row(log, rows, time, state, wrenches, parts, residual, squared, filter_state, desired, velocities,
@@ -300,9 +307,8 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
         if termination != RUNNING:
             break
         filter_step(filter_state, commanded_velocity, guidance, filter_scratch)
-        x_aw = after_step(strategy, x_aw, (squared_cmd[0], squared_cmd[1], squared_cmd[2], squared_cmd[3]),
-                            (squared_now[0], squared_now[1], squared_now[2], squared_now[3]),
-                            (commanded[0], commanded[1], commanded[2], commanded[3]), vehicle, gains, tilt, h)
+        x_aw = after_step(strategy, x_aw, rotor_tuple(squared_cmd, vehicle), rotor_tuple(squared_now, vehicle),
+                          (commanded[0], commanded[1], commanded[2], commanded[3]), vehicle, gains, tilt, h)
         path_length += advance(state, trig, motors, motor_speeds, target_speeds, squared_now, delivered, wind_block,
                                block_row, vehicle, settings.substeps, substep)
         for i in range(3):
@@ -315,3 +321,42 @@ def fly_steps(workspace, integers, floats, stop_step, destination, vehicle, gain
     integers[C_TERMINATION] = termination
     floats[F_PATH], floats[F_TIME], floats[F_DISTANCE] = path_length, time, distance
     return termination
+
+
+def fly_schedule(workspace, integers, floats, stop_step, schedule, destination, gains, guidance, directions, world,
+                 wind_table, wind_series, settings, strategy, log, metrics):
+    """:func:`fly_steps` to ``stop_step`` with the vehicle that ``schedule`` gives each step (called from Python).
+
+    ``schedule`` is :func:`quadawc.sim.pack.vehicle_schedule`'s ((first step, vehicle), ...):
+    the flight is flown in pieces between the steps where the vehicle changes (a motor
+    fails), each piece with its vehicle; pieces equal the whole bit for bit, so with one
+    entry this is a single call of :func:`fly_steps`.
+    """
+    termination = integers[C_TERMINATION]
+    for index, (start, vehicle) in enumerate(schedule):
+        end = schedule[index + 1][0] if index + 1 < len(schedule) else stop_step
+        end = min(end, stop_step)
+        if termination != RUNNING or integers[C_STEP] >= end:
+            continue
+        termination = fly_steps(workspace, integers, floats, np.int64(end), destination, vehicle, gains, guidance,
+                                directions, world, wind_table, wind_series, settings, strategy, log, metrics)
+    return termination
+
+
+def run_schedule(initial_state, destination, schedule, gains, guidance, directions, world, wind_table, wind_series,
+                 settings, strategy, log, metrics):
+    """:func:`run_kernel` from Python, with the vehicle of ``schedule`` (:func:`fly_schedule`); the same results.
+
+    A flight whose vehicle changes during the flight, or that has a rotor layout other than
+    the quad-X, runs here: its kernel compiles :func:`fly_steps` only.
+    """
+    workspace = new_workspace(initial_state, directions.shape[1], settings.substeps, settings.seed, schedule[0][1])
+    integers = np.zeros(CARRY_INTEGERS, dtype=np.int64)
+    integers[C_TERMINATION] = RUNNING
+    floats = np.zeros(CARRY_FLOATS)
+    start_metrics(metrics)
+    termination = fly_schedule(workspace, integers, floats, settings.max_steps + 1, schedule, destination, gains,
+                               guidance, directions, world, wind_table, wind_series, settings, strategy, log, metrics)
+    finish_metrics(metrics, termination, floats[F_TIME], floats[F_PATH], floats[F_DISTANCE], integers[C_ROWS],
+                   settings.control_step)
+    return termination, int(integers[C_ROWS]), float(floats[F_TIME]), float(floats[F_PATH])

@@ -1,7 +1,8 @@
 """What the closed loop writes: why a flight ended, its time series' columns, its summary metrics.
 
 The compiled kernel (:mod:`quadawc.sim.kernel`) writes a flight's time series row by row,
-one column per name of :data:`COLUMNS` (SI units), and its summary into an array laid out
+one column per name of :data:`COLUMNS` (SI units; :data:`LOG_COLUMNS` for a vehicle of
+another rotor layout, with its rotors 5 to 8), and its summary into an array laid out
 as :data:`METRICS`; the ``C_*`` and ``M_*`` constants are the positions it writes at.
 """
 
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 import enum
 
-__all__ = ["Termination", "COLUMNS", "METRICS", "N_COLUMNS", "N_METRICS", "RUNNING", "REACHED", "COLLIDED",
+__all__ = ["Termination", "COLUMNS", "LOG_COLUMNS", "EXTRA_ROTOR_COLUMNS", "METRICS", "kept_columns", "N_COLUMNS", "N_METRICS", "RUNNING", "REACHED", "COLLIDED",
            "TIPPED_OVER", "DIVERGED", "TIMED_OUT"]
 
 
@@ -55,8 +56,14 @@ COLUMNS: tuple[str, ...] = (
     + ("px4_rate_frozen_x", "px4_rate_frozen_y", "px4_rate_frozen_z", "px4_vertical_frozen")
     + ("px4_rate_integral_x", "px4_rate_integral_y", "px4_rate_integral_z")
 )
-_COL = {name: i for i, name in enumerate(COLUMNS)}
 N_COLUMNS = len(COLUMNS)
+#: The columns of rotors 5 to 8 (rad/s, as w1..w4), after :data:`COLUMNS` in the log of a
+#: vehicle of another rotor layout than the quad-X (:data:`LOG_COLUMNS`); its result keeps those
+#: of its own rotors (:func:`kept_columns`).
+EXTRA_ROTOR_COLUMNS = ("w5_cmd", "w6_cmd", "w7_cmd", "w8_cmd", "w5", "w6", "w7", "w8")
+LOG_COLUMNS = COLUMNS + EXTRA_ROTOR_COLUMNS
+N_LOG_COLUMNS = len(LOG_COLUMNS)
+_COL = {name: i for i, name in enumerate(LOG_COLUMNS)}
 C_TIME = _COL["time"]
 C_STATE = _COL["x"]
 C_CMD = _COL["thrust_cmd"]
@@ -76,8 +83,16 @@ C_WIND = _COL["wind_x"]
 C_DISTANCE = _COL["distance_to_goal"]
 C_CLEARANCE = _COL["clearance"]
 C_CONTROLLER = _COL["px4_rate_frozen_x"]
+C_MORE_SPEED_CMD = _COL["w5_cmd"]
+C_MORE_SPEED = _COL["w5"]
 #: Columns the controller writes from :data:`C_CONTROLLER` on (:mod:`quadawc.sim.controllers`).
 CONTROLLER_COLUMNS = N_COLUMNS - C_CONTROLLER
+
+
+def kept_columns(rotors: int) -> list[int]:
+    """Indices into :data:`LOG_COLUMNS` of the columns a flight with ``rotors`` rotors has: its own rotors' only."""
+    absent = {f"w{i}{suffix}" for i in range(rotors + 1, 9) for suffix in ("", "_cmd")}
+    return [i for i, name in enumerate(LOG_COLUMNS) if name not in absent]
 
 #: Summary metrics the kernel computes for every run, logged or not (SI units).
 METRICS: tuple[str, ...] = (

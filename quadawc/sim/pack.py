@@ -21,12 +21,12 @@ from quadawc.model.wind import encode_wind
 from quadawc.model.world import encode_world
 from quadawc.scenario.scenario import Scenario
 from quadawc.sim.controllers import PaperController, Px4Controller, controller_marker
-from quadawc.sim.layout import N_COLUMNS
+from quadawc.sim.layout import N_COLUMNS, N_LOG_COLUMNS
 from quadawc.strategies import STRATEGIES
 from quadawc.strategies.dispatch import family
 from quadawc.validate import INT64_MAX, LIMITS, within
 
-__all__ = ["SimulationParams", "pack", "control_params", "log_bytes", "check_log_budget", "log_rows", "resolve_log", "max_steps",
+__all__ = ["SimulationParams", "pack", "vehicle_schedule", "log_width", "flies_quad_x", "control_params", "log_bytes", "check_log_budget", "log_rows", "resolve_log", "max_steps",
            "time_series_rows"]
 
 
@@ -84,6 +84,35 @@ def control_params(scenario: Scenario) -> ControlParams:
     )
 
 
+def vehicle_schedule(scenario: Scenario) -> tuple:
+    """The vehicle's kernel parameters through the flight: ((first step, params), ...), in order.
+
+    One entry, from step 0, unless rotors fail (``scenario.motor_failures``): then one more
+    from each failure's first control step (at or after its time), with the rotors failed
+    so far limited (:meth:`quadawc.model.vehicle.Vehicle.rotor_params`). The paper's quad-X
+    with all its rotors is :class:`~quadawc.model.vehicle.VehicleParams`, anything else
+    :class:`~quadawc.model.vehicle.RotorParams`.
+    """
+    vehicle = scenario.vehicle
+    if flies_quad_x(scenario):
+        return ((0, vehicle.params()),)
+    h = scenario.simulation.control_step_s
+    w_max = float(vehicle.max_propeller_speed_rad_s)
+    limits = [w_max] * vehicle.rotors
+    schedule = [(0, vehicle.rotor_params())]
+    steps = sorted({max(0, math.ceil(f.time_s / h - 1e-9)) for f in scenario.motor_failures})
+    for step in steps:
+        for failure in scenario.motor_failures:
+            if max(0, math.ceil(failure.time_s / h - 1e-9)) == step:
+                limits[failure.rotor - 1] = min(limits[failure.rotor - 1], failure.speed_fraction * w_max)
+        params = vehicle.rotor_params(tuple(limits))
+        if step == 0:
+            schedule[0] = (0, params)
+        else:
+            schedule.append((step, params))
+    return tuple(schedule)
+
+
 def pack(scenario: Scenario, log_every: int | None = None):
     """The compiled kernel's arguments for ``scenario`` (without the log and metrics arrays).
 
@@ -102,7 +131,7 @@ def pack(scenario: Scenario, log_every: int | None = None):
     initial = np.zeros(STATE_SIZE)
     initial[0:3] = scenario.start_m
     return (
-        initial, np.array(scenario.destination_m), scenario.vehicle.params(), gains, guidance,
+        initial, np.array(scenario.destination_m), vehicle_schedule(scenario)[0][1], gains, guidance,
         np.ascontiguousarray(scenario.sensor.directions().T), encode_world(scenario.obstacles),
         *encode_wind(scenario.wind, scenario.simulation.duration_s),
         _settings(scenario, scenario.simulation.log_every if log_every is None else log_every),
@@ -113,7 +142,18 @@ def pack(scenario: Scenario, log_every: int | None = None):
 def log_bytes(scenario: Scenario, log=None) -> int:
     """Bytes of the time series a flight of ``scenario`` keeps with ``log`` (as :func:`quadawc.simulate` takes it)."""
     every, logging = resolve_log(scenario, log)
-    return time_series_rows(max_steps(scenario.simulation), every, logging) * N_COLUMNS * 8
+    return time_series_rows(max_steps(scenario.simulation), every, logging) * log_width(scenario) * 8
+
+
+def log_width(scenario: Scenario) -> int:
+    """Columns of the log array the kernel writes for ``scenario``: :data:`~quadawc.sim.layout.COLUMNS`
+    for the quad-X with all its rotors, :data:`~quadawc.sim.layout.LOG_COLUMNS` else."""
+    return N_COLUMNS if flies_quad_x(scenario) else N_LOG_COLUMNS
+
+
+def flies_quad_x(scenario: Scenario) -> bool:
+    """Whether ``scenario`` flies the quad-X kernel (eqs. (63)-(64) written out): the quad-X with no motor failure."""
+    return scenario.vehicle.is_quad_x and not scenario.motor_failures
 
 
 def check_log_budget(scenario: Scenario, log=None) -> None:

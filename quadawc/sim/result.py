@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from quadawc.scenario.scenario import Scenario
-from quadawc.sim.layout import COLUMNS, M_TERMINATION, METRICS, Termination
+from quadawc.sim.layout import COLUMNS, LOG_COLUMNS, M_TERMINATION, METRICS, N_LOG_COLUMNS, Termination, kept_columns
 
 __all__ = ["Result"]
 
@@ -44,15 +44,24 @@ class Result:
     columns: tuple[str, ...] = COLUMNS
 
     @classmethod
-    def from_kernel(cls, scenario: Scenario, metrics: np.ndarray, data: np.ndarray) -> "Result":
+    def from_kernel(cls, scenario: Scenario, metrics: np.ndarray, data: np.ndarray, running: bool = False) -> "Result":
+        """The result of the kernel's ``metrics`` and time series ``data`` (:data:`COLUMNS`, or :data:`LOG_COLUMNS`).
+
+        Of :data:`LOG_COLUMNS` (a vehicle of another rotor layout) the columns of rotors it
+        does not have are left out; ``running``: a flight not yet ended, whose
+        ``termination`` is None.
+        """
         values = {name: float(metrics[i]) for i, name in enumerate(METRICS)}
+        keep = kept_columns(scenario.vehicle.rotors) if data.shape[1] == N_LOG_COLUMNS else list(range(len(COLUMNS)))
+        names = LOG_COLUMNS if data.shape[1] == N_LOG_COLUMNS else COLUMNS
         return cls(
             scenario=scenario,
-            termination=Termination(int(metrics[M_TERMINATION])),
+            termination=None if running else Termination(int(metrics[M_TERMINATION])),
             duration_s=values["duration_s"],
             path_length_m=values["path_length_m"],
-            data=data,
+            data=data[:, keep] if len(keep) < data.shape[1] else data,
             metrics=values,
+            columns=tuple(names[i] for i in keep),
         )
 
     def column(self, name: str) -> np.ndarray:

@@ -20,9 +20,10 @@ import numpy as np
 
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, integer, within
-from quadawc.sim.kernel import run_kernel
-from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_COLUMNS, N_METRICS
-from quadawc.sim.pack import check_log_budget, log_bytes, log_rows, pack, resolve_log
+from quadawc.sim.kernel import run_kernel, run_schedule
+from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_METRICS
+from quadawc.sim.pack import (check_log_budget, flies_quad_x, log_bytes, log_rows, log_width, pack, resolve_log,
+                              vehicle_schedule)
 from quadawc.sim.result import Result
 
 __all__ = ["simulate", "simulate_batch", "AwcResidualWarning"]
@@ -38,14 +39,17 @@ def _fly(scenario: Scenario, log) -> Result:
     check_log_budget(scenario, log)
     args = pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
-    data = np.full((log_rows(settings, logging), N_COLUMNS), np.nan)
+    data = np.full((log_rows(settings, logging), log_width(scenario)), np.nan)
     metrics = np.empty(N_METRICS)
-    from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
+    if not flies_quad_x(scenario):  # another layout, or a motor failure
+        run_schedule(args[0], args[1], vehicle_schedule(scenario), *args[3:], data, metrics)
+    else:
+        from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
 
-    first = warmup.before_first_run(args[-1])
-    run_kernel(*args, data, metrics)
-    if first:
-        warmup.after_first_run(args[-1])
+        first = warmup.before_first_run(args[-1])
+        run_kernel(*args, data, metrics)
+        if first:
+            warmup.after_first_run(args[-1])
     if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
             and not metrics[M_RESIDUAL] <= LIMITS.awc_residual_n):
         warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {metrics[M_RESIDUAL]:.3g} N only "

@@ -26,7 +26,8 @@ step of :func:`run_kernel`  what it does                                        
 ``scan`` is :func:`quadawc.model.sensor.scan`, ``repulsive_velocity`` and ``filter_step``
 are in :mod:`quadawc.control.guidance`; ``observe``, ``reachable``, ``command`` and
 ``after_step`` are the strategy hooks of :mod:`quadawc.strategies.dispatch`, the only
-place where a strategy is picked. The stages take arrays, scalars and 4-tuples, never
+place where a strategy is picked. The stages take arrays, scalars and tuples (4-tuples of
+the wrench; per-rotor tuples of :func:`quadawc.model.saturation.rotor_slots` values), never
 tuples of arrays (see :mod:`quadawc.sim.kernel` on reference counts). Units are SI; the
 state is (x, y, z, U, V, W, phi, theta, psi, omega1, omega2, omega3) as in
 :mod:`quadawc.model.dynamics`.
@@ -43,11 +44,11 @@ from quadawc.control.laws import (attitude_control, desired_attitude_trig, desir
 from quadawc.model.actuators import motor_step
 from quadawc.model.dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from quadawc.model.integrate import rk4_tuple_trig
-from quadawc.model.saturation import saturate, wrench_from_squared_speeds
+from quadawc.model.saturation import rotor_limit, rotor_slots, saturate, wrench_from_squared_speeds
 from quadawc.model.world import world_clearance
 from quadawc.sim.layout import (C_AWC, C_CLEARANCE, C_CMD, C_DELIVERED, C_DISTANCE, C_DZ, C_GAMMA_D, C_GUIDANCE,
-                                C_NOMINAL, C_OMEGA_D, C_POINTS, C_RESIDUAL, C_SPEED, C_SPEED_CMD, C_STATE, C_TIME,
-                                C_WIND, C_XD, COLLIDED, DIVERGED, M_CLEARANCE, M_MAX_CMD, M_MAX_SPEED, M_RESIDUAL,
+                                C_MORE_SPEED, C_MORE_SPEED_CMD, C_NOMINAL, C_OMEGA_D, C_POINTS, C_RESIDUAL, C_SPEED,
+                                C_SPEED_CMD, C_STATE, C_TIME, C_WIND, C_XD, COLLIDED, DIVERGED, M_CLEARANCE, M_MAX_CMD, M_MAX_SPEED, M_RESIDUAL,
                                 M_SATURATED, M_TILT, REACHED, RUNNING, TIMED_OUT, TIPPED_OVER)
 
 __all__ = ["clearance", "pose", "sense", "guide", "reference", "nominal_wrench", "actuate", "lag", "deliver", "measure", "terminate",
@@ -181,7 +182,7 @@ def nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot,
 def actuate(saturation, nominal, change, wanted, vehicle, awc, squared_cmd, commanded, squared):
     """The strategy's command into arrays, and the propellers' squared speeds it asks for, clipped.
 
-    ``change`` and ``wanted`` (4-tuples, :func:`allocate`) are the AWC terms and the
+    ``change`` (a 4-tuple) and ``wanted`` (per-rotor, :func:`quadawc.strategies.dispatch.command`) are the AWC terms and the
     commanded squared speeds; they go into ``awc`` and ``squared_cmd``, the command
     [nominal + AWC] into ``commanded``, and the commanded squared speeds clipped to
     [0, w_max^2], eq. (1), into ``squared``. Without saturation (Case 1) the nominal
@@ -189,13 +190,10 @@ def actuate(saturation, nominal, change, wanted, vehicle, awc, squared_cmd, comm
     """
     for i in range(4):
         awc[i] = change[i]
+        commanded[i] = nominal[i] + change[i] if saturation else nominal[i]
+    for i in range(rotor_slots(vehicle)):
         squared_cmd[i] = wanted[i]
-        if saturation:
-            commanded[i] = nominal[i] + change[i]
-            squared[i] = saturate(wanted[i], 0.0, vehicle.max_squared_speed)
-        else:
-            commanded[i] = nominal[i]
-            squared[i] = wanted[i]
+        squared[i] = saturate(wanted[i], 0.0, rotor_limit(vehicle, i)) if saturation else wanted[i]
 
 
 @inline_jit
@@ -206,10 +204,10 @@ def lag(motor_speeds, target_speeds, squared, vehicle, substep):
     reached (:func:`quadawc.model.actuators.motor_step`); ``target_speeds`` the speeds
     asked for, which the later substeps of the step move towards (:func:`advance`).
     """
-    for i in range(4):
+    for i in range(rotor_slots(vehicle)):
         target_speeds[i] = math.sqrt(squared[i])
     motor_step(motor_speeds, target_speeds, vehicle, substep)
-    for i in range(4):
+    for i in range(rotor_slots(vehicle)):
         squared[i] = motor_speeds[i] * motor_speeds[i]
 
 
@@ -227,15 +225,16 @@ def deliver(saturation, nominal, squared, vehicle, delivered):
 
 
 @inline_jit
-def measure(metrics, saturation, nominal_squared, squared_cmd, squared, max_squared, residual, clearance, tilt_cosine):
+def measure(metrics, saturation, nominal_squared, squared_cmd, squared, vehicle, residual, clearance, tilt_cosine):
     """Fold this step into the summary metrics (:data:`quadawc.sim.layout.METRICS`), in place.
 
     The largest speeds are kept squared until the flight ends (sqrt is monotone); a step
     counts as saturated when the nominal wrench, or the command the strategy made of it,
-    is out of the propellers' reach. ``metrics[M_SATURATED]`` counts steps here.
+    is out of the propellers' reach (each rotor's limit, ``vehicle``). ``metrics[M_SATURATED]`` counts steps here.
     """
     out_of_reach = False
-    for i in range(4):
+    for i in range(rotor_slots(vehicle)):
+        max_squared = rotor_limit(vehicle, i)  # w_max^2, less for a limited or failed rotor
         metrics[M_MAX_CMD] = max(metrics[M_MAX_CMD], squared_cmd[i])
         metrics[M_MAX_SPEED] = max(metrics[M_MAX_SPEED], squared[i])
         out_of_reach = out_of_reach or (squared_cmd[i] < 0.0 or squared_cmd[i] > max_squared
@@ -277,7 +276,7 @@ def log_row(log, row, time, state, wrenches, parts, residual, squared, filter_st
             n_inside, wind, distance, clearance):
     """Write one row of the time series (:data:`quadawc.sim.layout.COLUMNS`).
 
-    ``wrenches`` (3, 4): commanded, delivered and AWC wrenches (N, N m); ``squared`` (3, 4)
+    ``wrenches`` (3, 4): commanded, delivered and AWC wrenches (N, N m); ``squared`` (3, rotor slots)
     the squared speeds, of which rows 1 (commanded) and 2 (delivered) are logged as speeds
     (rad/s, :func:`quadawc.model.saturation.propeller_speeds_from_squared`); ``desired``
     (4, 3): Gamma_d, Gamma_d', omega_d, omega_d'; ``velocities`` (3, 3): repulsive,
@@ -294,6 +293,9 @@ def log_row(log, row, time, state, wrenches, parts, residual, squared, filter_st
         out[row, C_AWC + i] = wrenches[2, i]
         out[row, C_SPEED_CMD + i] = math.sqrt(squared[1, i]) if squared[1, i] > 0.0 else 0.0
         out[row, C_SPEED + i] = math.sqrt(squared[2, i]) if squared[2, i] > 0.0 else 0.0
+    for i in range(4, squared.shape[1]):  # rotors 5 to 8 of a layout that has them (NaN columns otherwise)
+        out[row, C_MORE_SPEED_CMD + i - 4] = math.sqrt(squared[1, i]) if squared[1, i] > 0.0 else 0.0
+        out[row, C_MORE_SPEED + i - 4] = math.sqrt(squared[2, i]) if squared[2, i] > 0.0 else 0.0
     for i in range(8):
         out[row, C_NOMINAL + i] = parts[i]
     out[row, C_RESIDUAL] = residual
@@ -330,7 +332,7 @@ def advance(state, trig, motors, motor_speeds, target_speeds, squared, delivered
     for sub in range(substeps):
         if sub > 0 and motors:
             motor_step(motor_speeds, target_speeds, vehicle, substep)
-            for i in range(4):
+            for i in range(rotor_slots(vehicle)):
                 squared[i] = motor_speeds[i] * motor_speeds[i]
             wrench_from_squared_speeds(squared, vehicle, delivered)
         if sub > 0:  # the first substep's attitude trig is the step's, known

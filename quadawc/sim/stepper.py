@@ -26,9 +26,10 @@ from quadawc.control.gains import Gains
 from quadawc.model.wind import encode_wind
 from quadawc.scenario.scenario import Scenario
 from quadawc.sim.kernel import (CARRY_FLOATS, CARRY_INTEGERS, C_ROWS, C_STEP, C_TERMINATION, F_DISTANCE, F_PATH, F_TIME,
-                                finish_metrics, fly_steps, new_workspace, start_metrics)
-from quadawc.sim.layout import METRICS, M_ROWS, N_COLUMNS, N_METRICS, RUNNING, Termination
-from quadawc.sim.pack import check_log_budget, control_params, log_rows, pack, resolve_log
+                                finish_metrics, fly_schedule, new_workspace, start_metrics)
+from quadawc.sim.layout import M_ROWS, N_METRICS, RUNNING, Termination
+from quadawc.sim.pack import (check_log_budget, control_params, flies_quad_x, log_rows, log_width, pack, resolve_log,
+                              vehicle_schedule)
 from quadawc.sim.result import Result
 from quadawc.validate import integer, vector
 
@@ -59,7 +60,8 @@ class Flight:
         self.scenario = scenario
         (initial, self._destination, self._vehicle, self._gains, self._guidance, self._directions, self._world,
          self._wind_table, self._wind_series, self._settings, self._strategy) = pack(scenario, log_every)
-        self._log = np.full((log_rows(self._settings, logging), N_COLUMNS), np.nan)
+        self._schedule = vehicle_schedule(scenario)  # the vehicle through the flight (motor failures)
+        self._log = np.full((log_rows(self._settings, logging), log_width(scenario)), np.nan)
         self._metrics = np.empty(N_METRICS)
         self._workspace = new_workspace(initial, self._directions.shape[1], self._settings.substeps,
                                         self._settings.seed, self._vehicle)
@@ -77,10 +79,11 @@ class Flight:
             return self.done
         from quadawc.sim import warmup  # as simulate does: the first flight of a family compiles it
 
-        first = warmup.before_first_run(self._strategy)
-        fly_steps(self._workspace, self._integers, self._floats, self.step + steps, self._destination, self._vehicle,
-                  self._gains, self._guidance, self._directions, self._world, self._wind_table, self._wind_series,
-                  self._settings, self._strategy, self._log, self._metrics)
+        # The warm-up helper compiles the quad-X's kernel; other layouts compile their own here.
+        first = flies_quad_x(self.scenario) and warmup.before_first_run(self._strategy)
+        fly_schedule(self._workspace, self._integers, self._floats, self.step + steps, self._schedule,
+                     self._destination, self._gains, self._guidance, self._directions, self._world, self._wind_table,
+                     self._wind_series, self._settings, self._strategy, self._log, self._metrics)
         if first:
             warmup.after_first_run(self._strategy)
         return self.done
@@ -160,8 +163,4 @@ class Flight:
         finish_metrics(metrics, self._integers[C_TERMINATION], self.time_s, float(self._floats[F_PATH]), distance,
                        self._integers[C_ROWS], self._settings.control_step)
         data = self._log[:int(metrics[M_ROWS])].copy()
-        if self.done:
-            return Result.from_kernel(self.scenario, metrics, data)
-        values = {name: float(metrics[i]) for i, name in enumerate(METRICS)}
-        return Result(scenario=self.scenario, termination=None, duration_s=values["duration_s"],
-                      path_length_m=values["path_length_m"], data=data, metrics=values)
+        return Result.from_kernel(self.scenario, metrics, data, running=not self.done)

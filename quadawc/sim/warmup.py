@@ -170,8 +170,8 @@ def leaf_calls() -> list:
         (static_awc, (four, four, (four, four, four, four), vehicle, four, four, four, four, True, zero, zero, four,
                       (zero,) * 4)),
         (tabulate_wind, (zero, h, settings.substeps, wind_table, wind_series, w.wind_block)),
-        (lost_wrench, (four, four, four, vehicle, four, four, True)),
-        (reachable_squared_speeds, (four, vehicle, h)),
+        (lost_wrench.quad, (four, four, four, vehicle, four, four, True)),  # the quad-X's bodies (by_vehicle)
+        (reachable_squared_speeds.quad, (four, vehicle, h)),
         (start_metrics, (np.zeros(N_METRICS),)),
         (finish_metrics, (np.zeros(N_METRICS), zero, 0.0, 0.0, 0.0, zero, h)),
         (stages.log_row, (np.zeros((1, N_COLUMNS)), zero, 0.0, w.state, w.wrenches, w.parts, 0.0, w.squared,

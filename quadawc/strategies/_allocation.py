@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from quadawc._jit import inline_jit
-from quadawc.model.saturation import wrench_from_squared_speeds
+from quadawc.model.saturation import rotor_limit, wrench_from_squared_speeds
 
 __all__ = ["UNCHANGED_TOLERANCE", "finish_allocation"]
 
@@ -17,11 +17,11 @@ def finish_allocation(out_squared, plain, w2, wrench, vehicle, unallocated):
     """Return eq. (63)'s ``plain`` squared speeds exactly where the allocator changed nothing,
     and write the unallocated wrench (desired - achieved, N and N m) into ``unallocated``."""
     unchanged = True
-    for i in range(4):
-        if not (0.0 <= plain[i] <= w2 and abs(out_squared[i] - plain[i]) <= UNCHANGED_TOLERANCE * w2):
+    for i in range(out_squared.shape[0]):
+        if not (0.0 <= plain[i] <= rotor_limit(vehicle, i) and abs(out_squared[i] - plain[i]) <= UNCHANGED_TOLERANCE * w2):
             unchanged = False
     if unchanged:
-        for i in range(4):
+        for i in range(out_squared.shape[0]):
             out_squared[i] = plain[i]
     wrench_from_squared_speeds(out_squared, vehicle, unallocated)
     for c in range(4):

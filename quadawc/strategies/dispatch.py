@@ -32,9 +32,10 @@ from numba import types
 from numba.extending import overload
 
 from quadawc._jit import inline_jit, jit
-from quadawc.control.awc import BOX_DEADZONE, as_tuple4
+from quadawc.control.awc import BOX_DEADZONE
 from quadawc.model.actuators import reachable_squared_speeds
-from quadawc.model.saturation import wrench_from_squared_speeds
+from quadawc.model.rotors import MAX_ROTORS
+from quadawc.model.saturation import rotor_slots, rotor_tuple, speed_range, wrench_from_squared_speeds
 from quadawc.strategies import BETAFLIGHT, CLIP, DYNAMIC, PAPER_STATIC, PX4
 from quadawc.strategies import clip, dynamic, paper_static
 from quadawc.strategies.betaflight import BETAFLIGHT_WORK_SIZE, betaflight_allocate
@@ -43,8 +44,10 @@ from quadawc.strategies.px4 import PX4_WORK_SIZE, px4_allocate
 __all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE", "observe", "reachable", "command",
            "after_step"]
 
-#: Size of the float scratch space :func:`allocate` needs (the flight-stack allocators' arrays).
-WORK_SIZE = 16 + max(PX4_WORK_SIZE, BETAFLIGHT_WORK_SIZE)
+#: Size of the float scratch space :func:`allocate` needs (the flight-stack allocators' arrays):
+#: two wrenches, two rows of per-rotor values, and the allocator's own.
+_OWN = 8 + 2 * MAX_ROTORS
+WORK_SIZE = _OWN + max(PX4_WORK_SIZE, BETAFLIGHT_WORK_SIZE)
 
 
 class PaperFamily(NamedTuple):
@@ -89,21 +92,24 @@ def allocate_paper(code, variant, nominal, vehicle, awc_gains, awc_loop, lower, 
 def allocate_flight_stack(code, variant, nominal, vehicle, work):
     """:func:`allocate` for :class:`FlightStackFamily`; they return squared speeds within the limits.
 
-    The ported allocators work on arrays: views of ``work``.
+    The ported allocators work on arrays: views of ``work``. Betaflight's mixer is flown on
+    the quad-X only (:class:`quadawc.scenario.scenario.Scenario` refuses it on other layouts).
     """
-    wrench, plain, squared, commanded = work[0:4], work[4:8], work[8:12], work[12:16]
+    n = rotor_slots(vehicle)
+    wrench, commanded, plain, squared = work[0:4], work[4:8], work[8:8 + n], work[8 + MAX_ROTORS:8 + MAX_ROTORS + n]
     for i in range(4):
         wrench[i] = nominal[i]
-    plain[0], plain[1], plain[2], plain[3] = clip.allocate(nominal, vehicle)
-    for i in range(4):
+    wanted = clip.allocate(nominal, vehicle)
+    for i in range(n):
+        plain[i] = wanted[i]
         squared[i] = plain[i]
     if code == PX4:
-        px4_allocate(wrench, vehicle, variant, work[16:], squared)
-    elif code == BETAFLIGHT:
-        betaflight_allocate(wrench, vehicle, variant, work[16:], squared)
+        px4_allocate(wrench, vehicle, variant, work[_OWN:], squared)
+    elif code == BETAFLIGHT and n == 4:
+        betaflight_allocate(wrench, vehicle, variant, work[_OWN:], squared)
     # What the allocator changed, as a wrench; exactly zero where it changed nothing.
     same = True
-    for i in range(4):
+    for i in range(n):
         if squared[i] != plain[i]:
             same = False
     wrench_from_squared_speeds(squared, vehicle, commanded)
@@ -111,7 +117,7 @@ def allocate_flight_stack(code, variant, nominal, vehicle, work):
     if not same:
         change = (commanded[0] - nominal[0], commanded[1] - nominal[1], commanded[2] - nominal[2],
                   commanded[3] - nominal[3])
-    return 0.0, change, as_tuple4(squared), (0, 0, 0, 0)
+    return 0.0, change, rotor_tuple(squared, vehicle), (0, 0, 0, 0)
 
 
 def allocate(strategy, nominal, vehicle, awc_gains, awc_loop, lower, upper, x_aw, dynamic_rates, tilt, work,
@@ -207,13 +213,13 @@ def observe(strategy, state, x_aw):
 def reachable(strategy, motor_speeds, vehicle, step):
     """The squared speeds ((rad/s)^2) a command may ask for within this step: (lower, upper), 4-tuples.
 
-    [0, w_max^2] for every strategy but the rate-aware static AWC, whose deadzone is that
-    of the speeds the propellers reach from ``motor_speeds`` (4 values) within ``step`` (s).
+    [0, w_max^2] (each rotor's limit) for every strategy but the rate-aware static AWC, whose
+    deadzone is that of the speeds the propellers reach from ``motor_speeds`` (per-rotor
+    values) within ``step`` (s).
     """
     if strategy.code == PAPER_STATIC and strategy.variant == 1:
         return reachable_squared_speeds(motor_speeds, vehicle, step)
-    top = vehicle.max_squared_speed
-    return (0.0, 0.0, 0.0, 0.0), (top, top, top, top)
+    return speed_range(vehicle)
 
 
 @inline_jit

@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import math
 
-from quadawc._jit import inline_jit, jit
+from quadawc._jit import by_vehicle, inline_jit, jit
 from quadawc.control.awc import box_deadzone
+from quadawc.model.rotors import MAX_ROTORS
 from quadawc.model.saturation import inverse_mixer, mixer
 
 __all__ = ["allocate", "update", "input_gains", "lost_wrench"]
@@ -66,8 +67,8 @@ def update(x_aw, deadzone, rates, vehicle, tilt, step):
 
 
 @jit
-def lost_wrench(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box):
-    """The deadzone Dz that drives x_aw (N, N m, a 4-tuple); the vectors in are 4-tuples.
+def _lost_wrench_quad(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box):
+    """The deadzone Dz that drives x_aw (N, N m, a 4-tuple); the squared speeds in are per-rotor tuples, the wrench a 4-tuple.
 
     Compiled on its own (the kernel reaches it for the dynamic AWC only).
 
@@ -79,3 +80,21 @@ def lost_wrench(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, 
         return box_deadzone((commanded[0], commanded[1], commanded[2], commanded[3]), box_lower, box_upper)
     return mixer(squared_cmd[0] - squared[0], squared_cmd[1] - squared[1], squared_cmd[2] - squared[2],
                  squared_cmd[3] - squared[3], vehicle)
+
+
+@jit
+def _lost_wrench_rotors(squared_cmd, squared, commanded, vehicle, box_lower, box_upper, box):
+    if box:
+        return box_deadzone((commanded[0], commanded[1], commanded[2], commanded[3]), box_lower, box_upper)
+    b = vehicle.effectiveness
+    t, r, p, y = 0.0, 0.0, 0.0, 0.0
+    for i in range(MAX_ROTORS):
+        e = squared_cmd[i] - squared[i]
+        t += b[i] * e
+        r += b[MAX_ROTORS + i] * e
+        p += b[2 * MAX_ROTORS + i] * e
+        y += b[3 * MAX_ROTORS + i] * e
+    return t, r, p, y
+
+
+lost_wrench = by_vehicle(_lost_wrench_quad, _lost_wrench_rotors)

@@ -32,8 +32,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadawc._jit import inline_jit, jit
-from quadawc.model.saturation import squared_speeds_from_wrench
+from quadawc._jit import by_vehicle, inline_jit, jit
+from quadawc.model.rotors import MAX_ROTORS
+from quadawc.model.saturation import rotor_limit, rotor_slots, squared_speeds_from_wrench
 from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, finish_allocation
 
 __all__ = [
@@ -92,31 +93,28 @@ NONZERO_TORQUE_ENTRY = 1e-3
 # FLT_EPSILON of C's float, as PX4 uses it.
 FLT_EPSILON = 1.1920928955078125e-07
 
-# Work array of px4_allocate: float64, flat, PX4_WORK_SIZE = 13 x 6 entries, used as 13
-# rows of 6 (only the first 4 entries of the actuator rows are used):
-#   0-3  mix matrix (4 motors x 6 axes), normalised
-#   4    control setpoint (6 axes), normalised
-#   5    control allocation scale (6 axes)
-#   6    actuator setpoint u (4)
-#   7    actuator minimum (4)
-#   8    actuator maximum (4)
-#   9    desaturation direction (4), scratch
-#   10   lifted actuator maximum of mixYaw (4), scratch
-#   11   unallocated wrench [T, tau1, tau2, tau3] (N, N m) after the call (4)
-#   12   M^-1 wrench, eq. (63) (4)
-_WORK_ROWS = 13
-PX4_WORK_SIZE = _WORK_ROWS * NUM_AXES
-PX4_UNALLOCATED_OFFSET = 11 * NUM_AXES
-_MIX_ROWS = 4
-_CONTROL_ROW = 4
-_SCALE_ROW = 5
-_ACTUATOR_ROW = 6
-_MIN_ROW = 7
-_MAX_ROW = 8
-_DIRECTION_ROW = 9
-_LIFTED_MAX_ROW = 10
-_UNALLOCATED_ROW = 11
-_PLAIN_ROW = 12
+# Work array of px4_allocate: float64, flat, PX4_WORK_SIZE entries, for n <= MAX_ROTORS
+# actuators (the vehicle's rotor_slots: 4 for the quad-X):
+#   0-47     mix matrix (n motors x 6 axes, row by row), normalised
+#   48-53    control setpoint (6 axes), normalised
+#   54-59    control allocation scale (6 axes)
+#   60-67    actuator setpoint u (n)
+#   68-75    actuator minimum (n)
+#   76-83    actuator maximum (n)
+#   84-91    desaturation direction (n), scratch
+#   92-99    lifted actuator maximum of mixYaw (n), scratch
+#   100-103  unallocated wrench [T, tau1, tau2, tau3] (N, N m) after the call
+#   104-111  M^-1 wrench, eq. (63) (n)
+_CONTROL = MAX_ROTORS * NUM_AXES
+_SCALE = _CONTROL + NUM_AXES
+_ACTUATOR = _SCALE + NUM_AXES
+_MIN = _ACTUATOR + MAX_ROTORS
+_MAX = _MIN + MAX_ROTORS
+_DIRECTION = _MAX + MAX_ROTORS
+_LIFTED_MAX = _DIRECTION + MAX_ROTORS
+PX4_UNALLOCATED_OFFSET = _LIFTED_MAX + MAX_ROTORS
+_PLAIN = PX4_UNALLOCATED_OFFSET + 4
+PX4_WORK_SIZE = _PLAIN + MAX_ROTORS
 
 
 def px4_work() -> np.ndarray:
@@ -428,6 +426,24 @@ def normalize_control_allocation_matrix(mix, scale):
 
 
 # ------------------------------------------------------------------------ wrapper
+@inline_jit
+def _allocator_inverse_quad(wrench, vehicle, out):
+    """The inverse of the effectiveness PX4's allocator mixes with, of ``wrench``, into ``out``: eq. (63);
+    for a layout, without its failed rotors (``aware_allocation``)."""
+    return squared_speeds_from_wrench(wrench, vehicle, out)
+
+
+@inline_jit
+def _allocator_inverse_rotors(wrench, vehicle, out):
+    a = vehicle.aware_allocation
+    for i in range(out.shape[0]):
+        out[i] = a[4 * i] * wrench[0] + a[4 * i + 1] * wrench[1] + a[4 * i + 2] * wrench[2] + a[4 * i + 3] * wrench[3]
+    return out
+
+
+allocator_inverse = by_vehicle(_allocator_inverse_quad, _allocator_inverse_rotors)
+
+
 @jit
 def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     """Squared propeller speeds for a wrench, by PX4's sequential desaturation.
@@ -447,14 +463,16 @@ def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     ----------
     wrench : ndarray, shape (4,)
         Desired [T, tau1, tau2, tau3] (N, N m, N m, N m).
-    vehicle : VehicleParams
+    vehicle : VehicleParams or RotorParams
+        The quad-X, or any rotor layout (:func:`quadawc.model.saturation.rotor_slots` actuators;
+        a failed rotor's effectiveness left out, a limited one bounded, as PX4 handles a motor failure).
     airmode : int
         MC_AIRMODE: 0 disabled, 1 roll/pitch, 2 roll/pitch/yaw (others: disabled).
     work : ndarray, shape (n,), n >= PX4_WORK_SIZE
         Float64 scratch, 1-D and contiguous (see :func:`px4_work`); no state is kept
         between calls.
-    out_squared : ndarray, shape (4,)
-        Receives the squared propeller speeds ((rad/s)^2), each in [0, w_max^2].
+    out_squared : ndarray, shape (rotor slots,)
+        Receives the squared propeller speeds ((rad/s)^2), each in [0, its rotor's limit].
 
     Returns
     -------
@@ -467,35 +485,36 @@ def px4_allocate(wrench, vehicle, airmode, work, out_squared):
         of that axis is positive and downwards while it is negative.
     """
     w2 = vehicle.max_squared_speed
-    rows = work[0:PX4_WORK_SIZE].reshape((_WORK_ROWS, NUM_AXES))
-    mix = rows[0:_MIX_ROWS]
-    control_sp = rows[_CONTROL_ROW]
-    scale = rows[_SCALE_ROW]
-    actuator_sp = rows[_ACTUATOR_ROW, 0:4]
-    actuator_min = rows[_MIN_ROW, 0:4]
-    actuator_max = rows[_MAX_ROW, 0:4]
-    direction = rows[_DIRECTION_ROW, 0:4]
-    lifted_max = rows[_LIFTED_MAX_ROW, 0:4]
-    unallocated = rows[_UNALLOCATED_ROW, 0:4]
-    plain = rows[_PLAIN_ROW, 0:4]
+    n = rotor_slots(vehicle)
+    mix = work[0:n * NUM_AXES].reshape((n, NUM_AXES))
+    control_sp = work[_CONTROL:_CONTROL + NUM_AXES]
+    scale = work[_SCALE:_SCALE + NUM_AXES]
+    actuator_sp = work[_ACTUATOR:_ACTUATOR + n]
+    actuator_min = work[_MIN:_MIN + n]
+    actuator_max = work[_MAX:_MAX + n]
+    direction = work[_DIRECTION:_DIRECTION + n]
+    lifted_max = work[_LIFTED_MAX:_LIFTED_MAX + n]
+    unallocated = work[PX4_UNALLOCATED_OFFSET:PX4_UNALLOCATED_OFFSET + 4]
+    plain = work[_PLAIN:_PLAIN + n]
     squared_speeds_from_wrench(wrench, vehicle, plain)
 
-    # Mix of the normalised actuators: the columns of M^-1 / w_max^2, in PX4's axes.
-    for i in range(_MIX_ROWS):
+    # Mix of the normalised actuators: the columns of M^-1 / w_max^2, in PX4's axes; without
+    # the rotors that have failed (PX4's CA_FAILURE_MODE: the allocator drops a failed motor).
+    for i in range(n):
         for j in range(NUM_AXES):
             mix[i, j] = 0.0
     for component in range(4):
         for c in range(4):
             unallocated[c] = 0.0
         unallocated[component] = 1.0
-        squared_speeds_from_wrench(unallocated, vehicle, direction)
+        allocator_inverse(unallocated, vehicle, direction)
         if component == 0:
             axis = THRUST_Z
             sign = -1.0  # T is up, THRUST_Z down
         else:
             axis = component - 1  # tau1, tau2, tau3 -> ROLL, PITCH, YAW
             sign = 1.0
-        for i in range(4):
+        for i in range(n):
             mix[i, axis] = sign * direction[i] / w2
     control_allocation_scale(mix, True, scale)
     normalize_control_allocation_matrix(mix, scale)
@@ -506,12 +525,12 @@ def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     control_sp[THRUST_X] = 0.0
     control_sp[THRUST_Y] = 0.0
     control_sp[THRUST_Z] = -wrench[0] * scale[THRUST_Z]
-    for i in range(4):
+    for i in range(n):
         actuator_min[i] = 0.0
-        actuator_max[i] = 1.0
+        actuator_max[i] = rotor_limit(vehicle, i) / w2  # 1, less for a limited rotor
 
     sequential_desaturation(mix, control_sp, actuator_min, actuator_max, airmode, actuator_sp, direction, lifted_max)
     clip_actuator_setpoint(actuator_sp, actuator_min, actuator_max)
-    for i in range(4):
+    for i in range(n):
         out_squared[i] = actuator_sp[i] * w2
     return finish_allocation(out_squared, plain, w2, wrench, vehicle, unallocated)

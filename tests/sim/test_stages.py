@@ -94,7 +94,7 @@ def test_a_lagging_motor_moves_by_the_exact_first_order_step():
 def test_measure_folds_extremes_and_counts_saturated_steps():
     metrics = np.zeros(N_METRICS)
     metrics[M_CLEARANCE], metrics[M_TILT] = math.inf, 1.0
-    top = 100.0
+    top = Vehicle(max_propeller_speed_rad_s=10.0).params()  # w_max^2 = 100
     inside, outside = np.full(4, 50.0), np.array([10.0, 20.0, 120.0, 30.0])
     stages.measure(metrics, True, inside, inside, inside, top, 0.0, 2.0, 0.9)
     assert metrics[M_SATURATED] == 0.0

@@ -423,7 +423,7 @@ def test_outputs_within_limits(values):
 
 
 def test_work_sizes_and_no_state_between_calls():
-    assert px4_work().shape == (PX4_WORK_SIZE,) == (78,)
+    assert px4_work().shape == (PX4_WORK_SIZE,) == (112,)  # 8 rotors x 6 axes of mix, 2 x 6 controls, 8 x 8 + 4
     assert betaflight_work().shape == (BETAFLIGHT_WORK_SIZE,) == (32,)
     wrench = np.array([12.0, 0.9, -0.4, 0.08])
     for allocate, size, offset, airmodes in (
