@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from quadawc.model.world import BOX, SPHERE, Box, Cylinder, Sphere, encode_world
+from quadawc.plots.flight import rotor_count
 
 __all__ = [
     "CASE_COLORS",
@@ -44,7 +45,8 @@ __all__ = [
 #: Colours of the paper's cases (Figure 6: Case 1 green, Case 2 blue), and Case 3 red (box
 #: reading of the AWC's deadzone) or purple (propeller reading).
 CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728", "3-propeller": "#9467bd"}
-_PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
+#: Colours of propellers 1 to 8 (a quad's four first, as they always were).
+_PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 #: The most obstacles drawn in 3-D (the figures, the replays, the viewer page): those nearest the
 #: flown path. Each is a surface of 6 to 420 polygons that Matplotlib sorts and draws at every
 #: draw (before this cap, 1000 obstacles took ``quadawc run``'s figures 12 s and 540 MB, and
@@ -254,11 +256,12 @@ def plot_trajectories(results: Sequence, labels: Sequence[str], path: str | Path
 @_styled
 def plot_propeller_speeds(result, path: str | Path | None = None, title: str = "",
                           labels: Sequence[str] | None = None) -> Figure:
-    """Propeller speeds with the limit w_max (the paper's Figures 7-9).
+    """Propeller speeds (rad/s) with the limit w_max (the paper's Figures 7-9).
 
-    Solid lines are the speeds the propellers deliver; where they saturate, the commanded
-    speeds (before saturation) are drawn thin and dashed. ``result`` may be a list of
-    results: one panel each, titled by ``labels``, on a shared time axis.
+    Solid lines are the speeds the propellers deliver, one per rotor of the flight (its
+    columns ``w1`` to ``wN``, N from 4 to 8); where they saturate, the commanded speeds
+    (before saturation) are drawn thin and dashed. ``result`` may be a list of results: one
+    panel each, titled by ``labels``, on a shared time axis.
     """
     results, names = _panels(result, labels)
     fig = Figure(figsize=(8, 1.0 + 3.0 * len(results)))
@@ -269,17 +272,18 @@ def plot_propeller_speeds(result, path: str | Path | None = None, title: str = "
         w_max = result.scenario.vehicle.max_propeller_speed_rad_s
         _shade_wind(ax, result)
         saturates = result.scenario.saturation
-        for i in range(4):
+        n = rotor_count(result.columns)
+        for i in range(n):
             color = _PROPELLER_COLORS[i]
             if saturates:
                 ax.plot(t, result.column(f"w{i + 1}_cmd"), color=color, lw=0.7, ls="--", alpha=0.6)
             ax.plot(t, result.column(f"w{i + 1}"), color=color, lw=1.2, label=f"$\\omega_{i + 1}$")
         ax.axhline(w_max, color="k", ls="--", lw=1, label=f"$\\bar\\omega$ = {w_max:g} rad/s")
-        commanded = result.columns_of("w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd")
+        commanded = result.columns_of(*(f"w{i + 1}_cmd" for i in range(n)))
         top = min(float(np.max(commanded[np.isfinite(commanded)], initial=w_max)), 2.0 * w_max)
         ax.set_ylim(0, max(top, w_max) * 1.08)
         ax.set_ylabel("propeller speed (rad/s)")
-        ax.legend(ncol=5, loc="lower right", fontsize=8)
+        ax.legend(ncol=min(n + 1, 7), loc="lower right", fontsize=8)
         if len(results) > 1:
             ax.set_title(f"{name}: {result.termination.label} at {result.duration_s:.2f} s", fontsize=10)
     axes[-1, 0].set_xlabel("time (s)")

@@ -10,14 +10,19 @@ a drawing needs, in the key layout of scenario TOML files (``docs/viewer.md``)::
     {"format": "quadawc-scene/1", "label": "Case 2", "name": "paper-case2", "case": 2,
      "saturation": true, "strategy": "clip", "awc_deadzone": "box",
      "start_m": [...], "destination_m": [...], "ground_z_m": null,
-     "vehicle": {"max_propeller_speed_rad_s": 630.0, "arm_length_m": 0.1185, "radius_m": 0.2},
+     "vehicle": {"max_propeller_speed_rad_s": 630.0, "arm_length_m": 0.1185, "radius_m": 0.2,
+                 "rotor_layout": "quad-x"},
      "sensor": {"range_m": 5.0, ...every Sensor field},
      "obstacles": [{"type": "cylinder", "center_m": [...], "radius_m": 0.3, "z_range_m": [0, 5]}],
      "wind": [{"type": "rectangular_gust", "start_s": 1.0, "end_s": 3.0}],
      "summary": {...Result.summary()}}
 
-A time series without a scene file still loads (no obstacles, the default vehicle's w_max,
-a warning says so).
+The vehicle's ``rotor_layout`` is a name of :data:`quadawc.model.rotors.ROTOR_LAYOUTS` or,
+for a layout of one's own, ``{"name": ..., "positions": [[x, y], ...], "spins": [1, -1, ...]}``
+(positions in arm lengths, as in a scenario file). A time series without a scene file still
+loads (no obstacles, the default vehicle's w_max, a warning says so); a scene without
+``rotor_layout`` (written before there were other layouts) is read by the rotors its time
+series has (:meth:`Flight.layout`).
 """
 
 from __future__ import annotations
@@ -34,13 +39,14 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from quadawc.model.dynamics import rotation_matrix
+from quadawc.model.rotors import MAX_ROTORS, QUAD_X, RotorLayout, rotor_layout
 from quadawc.model.saturation import MIXER_SIGNS
 from quadawc.model.sensor import SCAN_WORK_ROWS, Sensor, rays_per_azimuth, scan
 from quadawc.model.vehicle import Vehicle
 from quadawc.model.world import Box, Cylinder, Sphere, encode_world
 
 __all__ = ["Flight", "SCENE_FORMAT", "SCENE_SUFFIX", "scene_dict", "scene_path", "write_scene", "flights",
-           "load_flights", "FLIGHT_COLORS"]
+           "load_flights", "FLIGHT_COLORS", "rotor_count"]
 
 SCENE_FORMAT = "quadawc-scene/1"
 #: The scene file beside a time series ``X.parquet``: ``X.scene.json``.
@@ -58,8 +64,9 @@ _SANE_S = 1e9
 #: Colours of successive flights (the paper's cases keep those of Figure 6: see :func:`_case_color`).
 FLIGHT_COLORS = ("#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 _CASE_COLORS = {(1, None): "#2ca02c", (2, None): "#1f77b4", (3, "box"): "#d62728", (3, "propeller"): "#9467bd"}
-#: The rotor positions in B, per unit arm length: rotor i sits where the mixer's signs H put it
-#: (tau1 grows with the rotors at -b2, tau2 with those at +b1; eq. (64)), an X layout.
+#: The quad-X's rotor positions in B, per unit arm length: rotor i sits where the mixer's signs H put it
+#: (tau1 grows with the rotors at -b2, tau2 with those at +b1; eq. (64)), an X layout. Other
+#: layouts: :meth:`Flight.rotor_offsets`.
 ROTOR_OFFSETS = np.stack([MIXER_SIGNS[2], -MIXER_SIGNS[1], np.zeros(4)], axis=1)
 _rotation = getattr(rotation_matrix, "py_func", rotation_matrix)  # plain Python: drawing compiles nothing
 
@@ -90,12 +97,38 @@ def scene_dict(scenario, summary: dict | None = None, label: str | None = None) 
         "destination_m": list(scenario.destination_m),
         "ground_z_m": getattr(scenario, "ground_z_m", None),
         "vehicle": {"max_propeller_speed_rad_s": vehicle.max_propeller_speed_rad_s,
-                    "arm_length_m": vehicle.arm_length_m, "radius_m": vehicle.radius_m},
+                    "arm_length_m": vehicle.arm_length_m, "radius_m": vehicle.radius_m,
+                    "rotor_layout": _layout_entry(vehicle.rotor_layout)},
         "sensor": fields_of(scenario.sensor),
         "obstacles": [{"type": _OBSTACLE_TYPES[type(o)], **fields_of(o)} for o in scenario.obstacles],
         "wind": wind,
         "summary": summary or {},
     }
+
+
+def _layout_entry(layout):
+    """A vehicle's ``rotor_layout`` as the scene holds it: a shipped layout's name, else its positions and spins."""
+    if isinstance(layout, str):
+        return layout
+    return {"name": layout.name, "positions": _plain(layout.positions), "spins": list(layout.spins)}
+
+
+def rotor_count(columns: Sequence[str]) -> int:
+    """N, how many rotors a time series logs: its columns ``w1`` to ``wN`` (0 when it has no ``w1``).
+
+    Parameters
+    ----------
+    columns : sequence of str
+        The time series' column names.
+
+    Returns
+    -------
+    int
+    """
+    n = 0
+    while n < MAX_ROTORS and f"w{n + 1}" in columns:
+        n += 1
+    return n
 
 
 def _plain(value):
@@ -161,15 +194,54 @@ class Flight:
         """Positions in I (m), shape (n_samples, 3)."""
         return np.stack([self.column(n) for n in ("x", "y", "z")], axis=1)
 
+    @functools.cached_property
+    def layout(self) -> RotorLayout:
+        """The vehicle's rotor layout (:mod:`quadawc.model.rotors`): where its rotors are, in arm lengths.
+
+        The scene's ``vehicle.rotor_layout``, a layout's name or a dict of its positions and
+        spins. A scene without one is read by the rotors the time series logs (:func:`rotor_count`):
+        up to 4, the paper's quad-X; N more, N rotors on the quad-X's rotor circle (radius
+        sqrt(2) arm lengths) at -180/N + 360 i/N deg from b1 towards b2 (``hexa-x`` and
+        ``octo-x`` for 6 and 8). A ``rotor_layout`` that is no layout raises a one-line ValueError.
+        """
+        vehicle = self.scene.get("vehicle")
+        entry = vehicle.get("rotor_layout") if isinstance(vehicle, dict) else None
+        if entry is None:
+            n = rotor_count(self.columns)
+            if n <= 4:
+                return QUAD_X
+            angles = [math.radians(-180.0 / n + 360.0 * i / n) for i in range(n)]
+            return RotorLayout(f"{n} rotors", tuple((math.sqrt(2.0) * math.cos(a), math.sqrt(2.0) * math.sin(a))
+                                                    for a in angles), tuple(1 if i % 2 == 0 else -1 for i in range(n)))
+        try:
+            if isinstance(entry, dict):
+                return RotorLayout(entry.get("name", "custom"), entry.get("positions"), entry.get("spins"))
+            return rotor_layout(entry)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{self.label}: its scene's vehicle.rotor_layout: {str(error)[:200]}") from None
+
+    @property
+    def rotors(self) -> int:
+        """N, the number of rotors (of :attr:`layout`)."""
+        return self.layout.rotors
+
+    @property
+    def rotor_offsets(self) -> np.ndarray:
+        """The rotor positions in B per unit arm length, shape (N, 3) (in the rotor plane: b3 component 0).
+
+        For the quad-X these are :data:`ROTOR_OFFSETS`.
+        """
+        return np.array([[x, y, 0.0] for x, y in self.layout.positions])
+
     @property
     def speeds(self) -> np.ndarray:
-        """Delivered propeller speeds (rad/s), shape (n_samples, 4)."""
-        return np.stack([self.column(f"w{i}") for i in range(1, 5)], axis=1)
+        """Delivered propeller speeds (rad/s), shape (n_samples, N); NaN for a rotor the time series lacks."""
+        return np.stack([self.column(f"w{i}") for i in range(1, self.rotors + 1)], axis=1)
 
     @property
     def commanded_speeds(self) -> np.ndarray:
-        """Commanded propeller speeds, before saturation (rad/s), shape (n_samples, 4)."""
-        return np.stack([self.column(f"w{i}_cmd") for i in range(1, 5)], axis=1)
+        """Commanded propeller speeds, before saturation (rad/s), shape (n_samples, N)."""
+        return np.stack([self.column(f"w{i}_cmd") for i in range(1, self.rotors + 1)], axis=1)
 
     @property
     def max_speed_rad_s(self) -> float:
@@ -222,23 +294,34 @@ class Flight:
         return np.clip(np.searchsorted(self.time, np.asarray(times), side="right") - 1, 0, len(self.data) - 1)
 
     def saturated(self, rows: np.ndarray) -> np.ndarray:
-        """Whether each propeller is held at w_max by the saturation at ``rows``, shape (len(rows), 4)."""
+        """Whether each propeller is held at w_max by the saturation at ``rows``, shape (len(rows), N)."""
         if not self.scene.get("saturation", True):
-            return np.zeros((len(rows), 4), dtype=bool)
+            return np.zeros((len(rows), self.rotors), dtype=bool)
         return self.commanded_speeds[rows] >= self.max_speed_rad_s * (1 - 1e-9)
 
     def frame(self, row: int, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """The vehicle drawn at one sample: (centre (3,), rotor centres (4, 3)) in I (m).
+        """The vehicle drawn at one sample: (centre (3,), rotor centres (N, 3)) in I (m).
 
-        The rotors sit at the arm length l from both body axes (:data:`ROTOR_OFFSETS`),
-        the frame drawn ``scale`` times its size (a 0.12 m arm is invisible in a 5 m scene).
+        The rotors sit at their layout's positions times the arm length l (:attr:`rotor_offsets`;
+        for the quad-X, l from both body axes, :data:`ROTOR_OFFSETS`), turned by the logged
+        attitude, the frame drawn ``scale`` times its size (a 0.12 m arm is invisible in a 5 m scene).
         """
         state = self.data[row]
         centre = np.array([state[self.columns.index(n)] for n in ("x", "y", "z")])
         angles = [state[self.columns.index(n)] for n in ("phi", "theta", "psi")]
         rotation = _rotation(*angles, np.empty((3, 3)))  # O: I to B
         arm = float(self.scene["vehicle"]["arm_length_m"]) * scale
-        return centre, centre + (arm * ROTOR_OFFSETS) @ rotation
+        return centre, centre + (arm * self.rotor_offsets) @ rotation
+
+    def arms(self, centre: np.ndarray, rotors: np.ndarray) -> np.ndarray:
+        """The arms drawn between a :meth:`frame`'s points (m, in I): shape (n_arms, 2, 3), each arm's two ends.
+
+        The quad-X is drawn as its two crossing arms, rotor 1 to 3 and rotor 2 to 4; any
+        other layout with one arm from the centre to each rotor (N arms).
+        """
+        if self.layout == QUAD_X:
+            return np.array([[rotors[0], rotors[2]], [rotors[1], rotors[3]]])
+        return np.array([[centre, rotor] for rotor in rotors])
 
     def sensed_points(self, row: int) -> np.ndarray:
         """The points a scan from the pose at ``row`` hits, in I (m), shape (n, 3).

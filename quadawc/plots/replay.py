@@ -1,8 +1,9 @@
 """Animated replays of flights as MP4 or GIF: ``quadawc animate`` and :func:`animate`.
 
 A frame shows, on the left, the 3-D scene: the obstacles, each flight's trail, the vehicle
-drawn as its frame (two arms and four rotors; a rotor's colour is how close its propeller is
-to w_max, a red ring marks one the saturation holds at w_max), the points a scan from the
+drawn as its frame (its rotors, 4 to 8, on arms: the quad-X's two crossing arms, or one arm
+from the centre to each rotor of another layout; a rotor's colour is how close its propeller
+is to w_max, a red ring marks one the saturation holds at w_max), the points a scan from the
 current pose hits, and the wind force as an arrow while it blows; on the right, one column
 of linked time-series panels per flight (propeller speeds with the w_max line, thrust and
 torques commanded (dashed) against delivered (solid), the deadzone of eq. (2)) with a
@@ -29,7 +30,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from quadawc.plots.figures import STYLE, cube_limits, draw_obstacles, literal
+from quadawc.plots.figures import _PROPELLER_COLORS, STYLE, cube_limits, draw_obstacles, literal
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
 from quadawc.validate import LIMITS, within
 
@@ -40,7 +41,7 @@ VIDEO_SUFFIXES = (".mp4", ".gif")
 DEFAULT_FPS = {".mp4": 30, ".gif": 12}
 #: How many times its real size the vehicle's frame is drawn (a 0.12 m arm is a dot in a 5 m scene).
 VEHICLE_SCALE = 3.0
-_PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
+#: Colours of propellers 1 to 8 (a quad's four first; those of :mod:`quadawc.plots.figures`).
 _CLOSENESS = matplotlib.colormaps["plasma"]
 _MOST_PANEL_SAMPLES = 1500
 #: The most memory the frames of a GIF may take (bytes): Pillow holds every frame, as RGB, until
@@ -241,7 +242,7 @@ class _Replay:
         for start, end in flight.gust_intervals:
             for a in axes:
                 a.axvspan(start, min(end, flight.duration_s), color="0.85", alpha=0.6, lw=0, zorder=0)
-        for i in range(4):
+        for i in range(flight.rotors):
             if flight.scene.get("saturation", True):
                 ax.plot(t, commanded[:, i], color=_PROPELLER_COLORS[i], lw=0.6, ls="--", alpha=0.6)
             ax.plot(t, speeds[:, i], color=_PROPELLER_COLORS[i], lw=1.0, label=f"$\\omega_{i + 1}$")
@@ -306,8 +307,10 @@ class _Replay:
             p = flight.positions
             ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=flight.color, lw=0.6, alpha=0.25)  # the whole path, faint
             trail, = ax.plot([], [], [], color=flight.color, lw=2.0, label=literal(flight.label))
-            arms = [ax.plot([], [], [], color="0.15", lw=2.2)[0] for _ in range(2)]
-            rotors = ax.scatter(np.zeros(4), np.zeros(4), np.zeros(4), s=60, c=np.zeros(4), cmap=_CLOSENESS,
+            n_arms = len(flight.arms(*flight.frame(0)))  # 2 for the quad-X, N for another layout
+            arms = [ax.plot([], [], [], color="0.15", lw=2.2)[0] for _ in range(n_arms)]
+            zeros = np.zeros(flight.rotors)
+            rotors = ax.scatter(zeros, zeros, zeros, s=60, c=zeros, cmap=_CLOSENESS,
                                 vmin=0.0, vmax=1.0, edgecolors="none", depthshade=False, zorder=5)
             rings = ax.scatter([], [], [], s=170, facecolors="none", edgecolors="red", linewidths=1.6,
                                depthshade=False)
@@ -330,9 +333,8 @@ class _Replay:
             p = flight.positions[: row + 1]
             art["trail"].set_data_3d(p[:, 0], p[:, 1], -p[:, 2])
             centre, rotors = flight.frame(row, VEHICLE_SCALE)
-            for arm, (a, b) in zip(art["arms"], ((0, 2), (1, 3))):
-                arm.set_data_3d([rotors[a, 0], rotors[b, 0]], [rotors[a, 1], rotors[b, 1]],
-                                [-rotors[a, 2], -rotors[b, 2]])
+            for arm, (a, b) in zip(art["arms"], flight.arms(centre, rotors)):
+                arm.set_data_3d([a[0], b[0]], [a[1], b[1]], [-a[2], -b[2]])
             closeness = np.clip(flight.speeds[row] / flight.max_speed_rad_s, 0.0, 1.0)
             art["rotors"]._offsets3d = (rotors[:, 0], rotors[:, 1], -rotors[:, 2])
             art["rotors"].set_array(closeness)
@@ -343,8 +345,9 @@ class _Replay:
                 art["seen"]._offsets3d = (seen[:, 0], seen[:, 1], -seen[:, 2])
             self._wind(flight, art, row, centre)
             over = now >= flight.duration_s
+            seen_count = int(np.nan_to_num(flight.column("sensed_points")[row]))
             state = f"{flight.termination} at {flight.duration_s:.2f} s" if over else \
-                f"at w_max: {int(held.sum())}/4, sees {int(np.nan_to_num(flight.column('sensed_points')[row]))} pts"
+                f"at w_max: {int(held.sum())}/{flight.rotors}, sees {seen_count} pts"
             lines.append(f"{literal(flight.label[:22]):<22} {state}")
         self.status.set_text("\n".join(lines))
         self.clock.set_text(f"t = {now:6.2f} s   (simulated; video at {self.speed:g}x real time)")

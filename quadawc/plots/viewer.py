@@ -4,11 +4,13 @@ The page (plotly; its script inlined, so it needs no network when it is opened) 
 the left a 3-D scene the reader rotates and zooms: the obstacles, each flight's path, its
 vehicle drawn as its frame (arms and rotors; a rotor's colour is its propeller speed over
 w_max, a diamond marks one that the saturation holds at w_max) and the points a scan from
-its pose hits; on the right, linked time-series plots: propeller speeds with the w_max
-line, thrust and torques commanded (dotted) against delivered, the deadzone of eq. (2),
-the attitude and the distance to the destination. A play/pause button and a time slider
-move the vehicles and a cursor on every plot; the legend shows or hides a flight (all its
-traces form one legend group); a table gives each run's summary.
+its pose hits (any layout of 4 to 8 rotors: the quad-X as its two crossing arms, another
+layout with an arm from the centre to each rotor); on the right, linked time-series plots:
+propeller speeds (one line per rotor) with the w_max line, thrust and torques commanded
+(dotted) against delivered, the deadzone of eq. (2), the attitude and the distance to the
+destination. A play/pause button and a time slider move the vehicles and a cursor on every
+plot; the legend shows or hides a flight (all its traces form one legend group); a table
+gives each run's summary.
 
 Long flights are decimated: at most ``max_frames`` frames (evenly spaced in simulated
 time; played at real time) and ``max_samples`` samples per plotted series. The page is
@@ -41,6 +43,10 @@ PANELS = (("propeller speeds (dotted: commanded maximum)", "rad/s"), ("thrust (d
 _DIV = "quadawc-view"
 _VEHICLE_SCALE = 3.0  # the frame drawn 3 times its size, as in the replays
 _COLORSCALE = "Plasma"
+#: Line dashes of propellers 1 to 8 on the speed panel (a quad's four first, as they always were;
+#: "dot" is the commanded maximum's); torques 1 to 3 take the first three.
+_DASHES = ("solid", "dash", "dashdot", "longdash", "longdashdot", "12px,3px,3px,3px,3px,3px", "2px,4px",
+           "12px,6px")
 
 
 @dataclass(frozen=True)
@@ -248,8 +254,8 @@ def _static(fig, flight: Flight, most: int, ranges: list) -> None:
                                hovertemplate=flight.label + "<br>x %{x} m<br>y %{y} m<br>altitude %{z} m"),
                   row=1, col=1)
     w_max = flight.max_speed_rad_s
-    dashes = ("solid", "dash", "dashdot", "longdash")
-    series = [[(f"w{i}", flight.column(f"w{i}"), dashes[i - 1], 1.2) for i in range(1, 5)]
+    dashes = _DASHES
+    series = [[(f"w{i}", flight.column(f"w{i}"), dashes[i - 1], 1.2) for i in range(1, flight.rotors + 1)]
               + [("max commanded", np.max(flight.commanded_speeds, axis=1), "dot", 1.0),
                  ("w_max", np.full(len(flight.data), w_max), "dash", 0.8)],
               [("commanded", flight.column("thrust_cmd"), "dot", 1.0),
@@ -276,12 +282,19 @@ def _static(fig, flight: Flight, most: int, ranges: list) -> None:
 
 
 def _moving(flight: Flight, now: float, sensed: bool) -> list:
-    """The traces of ``flight`` that the frames move: its vehicle's arms, rotors and the points seen."""
+    """The traces of ``flight`` that the frames move: its vehicle's arms, rotors and the points seen.
+
+    The arms (:meth:`~quadawc.plots.flight.Flight.arms`) are one line trace, broken between
+    arms; the rotors one marker each, N of them (a failed rotor too: its colour shows its speed).
+    """
     import plotly.graph_objects as go
 
     row = int(flight.rows_at([now])[0])
     centre, rotors = flight.frame(row, _VEHICLE_SCALE)
-    arms = np.array([rotors[0], rotors[2], [np.nan] * 3, rotors[1], rotors[3]])
+    points = []
+    for start, end in flight.arms(centre, rotors):
+        points += [start, end, [np.nan] * 3]
+    arms = np.array(points[:-1])  # one line, broken (NaN) between arms
     closeness = np.clip(flight.speeds[row] / flight.max_speed_rad_s, 0.0, 1.0)
     held = flight.saturated(np.array([row]))[0]
     seen = flight.sensed_points(row) if sensed else np.empty((0, 3))
@@ -297,7 +310,7 @@ def _moving(flight: Flight, now: float, sensed: bool) -> list:
                                  line=dict(color="red", width=2)),
                      name=f"{flight.label}: rotors",
                      text=[f"w{i + 1} = {flight.speeds[row, i]:.0f} rad/s" + (" (held at w_max)" if held[i] else "")
-                           for i in range(4)],
+                           for i in range(flight.rotors)],
                      hovertemplate="%{text}<extra>" + html.escape(flight.label) + f" t = {now:.2f} s</extra>",
                      **group),
         go.Scatter3d(x=_round(seen[:, 0], 3), y=_round(seen[:, 1], 3), z=_round(-seen[:, 2], 3), mode="markers",
