@@ -52,6 +52,8 @@ try:
     from quadawc.sim.kernel import run_kernel
 except ImportError:  # the monolithic kernel, before the stages
     from quadawc.simulator import run_kernel
+if not hasattr(run_kernel, "overloads"):  # run_kernel in Python: the loop is compiled as fly_steps
+    from quadawc.sim.kernel import fly_steps as run_kernel
 passes = {}
 for cres in run_kernel.overloads.values():
     for pipeline in cres.metadata["pipeline_times"].values():

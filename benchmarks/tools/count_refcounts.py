@@ -29,7 +29,8 @@ duration = float(sys.argv[2]) if len(sys.argv) > 2 else 0.2
 scenario = paper(case, duration_s=duration)
 quadawc.simulate(scenario, log="summary")  # load the compiled kernel
 base = None
-for cres in simulator.run_kernel.overloads.values():
+compiled = getattr(simulator.run_kernel, "overloads", None) and simulator.run_kernel or simulator.fly_steps
+for cres in compiled.overloads.values():
     base = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
 with open("refcount_addresses.json", "w") as f:
     json.dump({"incref": rtsys.library.get_pointer_to_function("NRT_incref"),

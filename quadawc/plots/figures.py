@@ -25,6 +25,7 @@ from quadawc.plots.flight import rotor_count
 
 __all__ = [
     "CASE_COLORS",
+    "PROPELLER_COLORS",
     "STYLE",
     "cube_limits",
     "plot_trajectories",
@@ -46,7 +47,7 @@ __all__ = [
 #: reading of the AWC's deadzone) or purple (propeller reading).
 CASE_COLORS = {1: "#2ca02c", 2: "#1f77b4", 3: "#d62728", "3-propeller": "#9467bd"}
 #: Colours of propellers 1 to 8 (a quad's four first, as they always were).
-_PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
+PROPELLER_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 #: The most obstacles drawn in 3-D (the figures, the replays, the viewer page): those nearest the
 #: flown path. Each is a surface of 6 to 420 polygons that Matplotlib sorts and draws at every
 #: draw (before this cap, 1000 obstacles took ``quadawc run``'s figures 12 s and 540 MB, and
@@ -274,7 +275,7 @@ def plot_propeller_speeds(result, path: str | Path | None = None, title: str = "
         saturates = result.scenario.saturation
         n = rotor_count(result.columns)
         for i in range(n):
-            color = _PROPELLER_COLORS[i]
+            color = PROPELLER_COLORS[i]
             if saturates:
                 ax.plot(t, result.column(f"w{i + 1}_cmd"), color=color, lw=0.7, ls="--", alpha=0.6)
             ax.plot(t, result.column(f"w{i + 1}"), color=color, lw=1.2, label=f"$\\omega_{i + 1}$")

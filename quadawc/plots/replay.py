@@ -30,7 +30,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from quadawc.plots.figures import _PROPELLER_COLORS, STYLE, cube_limits, draw_obstacles, literal
+from quadawc.plots.figures import PROPELLER_COLORS, STYLE, cube_limits, draw_obstacles, literal
 from quadawc.plots.flight import Flight, decimate, flights as as_flights, frame_times
 from quadawc.validate import LIMITS, within
 
@@ -244,8 +244,8 @@ class _Replay:
                 a.axvspan(start, min(end, flight.duration_s), color="0.85", alpha=0.6, lw=0, zorder=0)
         for i in range(flight.rotors):
             if flight.scene.get("saturation", True):
-                ax.plot(t, commanded[:, i], color=_PROPELLER_COLORS[i], lw=0.6, ls="--", alpha=0.6)
-            ax.plot(t, speeds[:, i], color=_PROPELLER_COLORS[i], lw=1.0, label=f"$\\omega_{i + 1}$")
+                ax.plot(t, commanded[:, i], color=PROPELLER_COLORS[i], lw=0.6, ls="--", alpha=0.6)
+            ax.plot(t, speeds[:, i], color=PROPELLER_COLORS[i], lw=1.0, label=f"$\\omega_{i + 1}$")
         ax.axhline(w_max, color="k", ls="--", lw=0.9)
         finite = commanded[np.isfinite(commanded)]
         ax.set_ylim(0, min(max(float(np.max(finite, initial=w_max)), w_max), 2 * w_max) * 1.08)

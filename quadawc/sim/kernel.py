@@ -163,10 +163,15 @@ F_PATH, F_X_AW, F_TIME, F_DISTANCE = 0, 1, 5, 6
 CARRY_FLOATS = 7
 
 
-@jit
 def run_kernel(initial_state, destination, vehicle, gains, guidance, directions, world, wind_table, wind_series,
                settings, strategy, log, metrics):
-    """Fly one scenario; the compiled closed loop.
+    """Fly one scenario: the compiled closed loop, :func:`fly_steps`, from its first step to its termination.
+
+    A Python function: the loop is compiled once, as :func:`fly_steps`, whether a flight
+    runs at once (here), in pieces (:class:`quadawc.sim.stepper.Flight`) or with its vehicle
+    changing (:func:`run_schedule`). Compiling the loop again inside a compiled caller made
+    LLVM optimise it twice, 2.3 CPU s of a cold start, for 25 us of argument unboxing saved
+    per flight (``benchmarks/README.md``).
 
     Parameters
     ----------
@@ -203,17 +208,8 @@ def run_kernel(initial_state, destination, vehicle, gains, guidance, directions,
     path_length : float
         Length of the flown path (m), summed over control steps.
     """
-    workspace = new_workspace(initial_state, directions.shape[1], settings.substeps, settings.seed, vehicle)
-    integers = np.zeros(CARRY_INTEGERS, dtype=np.int64)
-    integers[C_TERMINATION] = RUNNING
-    floats = np.zeros(CARRY_FLOATS)
-    start_metrics(metrics)
-    termination = fly_steps(workspace, integers, floats, np.int64(settings.max_steps + 1), destination, vehicle,
-                            gains, guidance, directions, world, wind_table, wind_series, settings, strategy, log,
-                            metrics)
-    finish_metrics(metrics, termination, floats[F_TIME], floats[F_PATH], floats[F_DISTANCE], integers[C_ROWS],
-                   settings.control_step)
-    return termination, integers[C_ROWS], floats[F_TIME], floats[F_PATH]
+    return run_schedule(initial_state, destination, ((0, vehicle),), gains, guidance, directions, world, wind_table,
+                        wind_series, settings, strategy, log, metrics)
 
 
 @jit
@@ -345,10 +341,9 @@ def fly_schedule(workspace, integers, floats, stop_step, schedule, destination, 
 
 def run_schedule(initial_state, destination, schedule, gains, guidance, directions, world, wind_table, wind_series,
                  settings, strategy, log, metrics):
-    """:func:`run_kernel` from Python, with the vehicle of ``schedule`` (:func:`fly_schedule`); the same results.
+    """:func:`run_kernel` with the vehicle of ``schedule`` (:func:`fly_schedule`): a motor failure changes it.
 
-    A flight whose vehicle changes during the flight, or that has a rotor layout other than
-    the quad-X, runs here: its kernel compiles :func:`fly_steps` only.
+    Returns :func:`run_kernel`'s (termination, rows, time, path length).
     """
     workspace = new_workspace(initial_state, directions.shape[1], settings.substeps, settings.seed, schedule[0][1])
     integers = np.zeros(CARRY_INTEGERS, dtype=np.int64)

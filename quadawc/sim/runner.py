@@ -1,7 +1,7 @@
 """The entry points: :func:`simulate` for one flight, :func:`simulate_batch` for many.
 
 Both pack each scenario into the compiled kernel's arguments
-(:func:`quadawc.sim.pack.pack`) and fly it with :func:`quadawc.sim.kernel.run_kernel`,
+(:func:`quadawc.sim.pack.pack`) and fly it with :func:`quadawc.sim.kernel.run_schedule`,
 which releases the GIL: a batch runs its flights on a pool of Python threads, one per
 core, which take the next flight as they free up (flights end at different times). A
 single flight and a batched one go through the same compiled function, so a batched run
@@ -20,7 +20,7 @@ import numpy as np
 
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, integer, within
-from quadawc.sim.kernel import run_kernel, run_schedule
+from quadawc.sim.kernel import run_schedule
 from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_METRICS
 from quadawc.sim.pack import (check_log_budget, flies_quad_x, log_bytes, log_rows, log_width, pack, resolve_log,
                               vehicle_schedule)
@@ -41,15 +41,13 @@ def _fly(scenario: Scenario, log) -> Result:
     settings = args[-2]
     data = np.full((log_rows(settings, logging), log_width(scenario)), np.nan)
     metrics = np.empty(N_METRICS)
-    if not flies_quad_x(scenario):  # another layout, or a motor failure
-        run_schedule(args[0], args[1], vehicle_schedule(scenario), *args[3:], data, metrics)
-    else:
-        from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
+    from quadawc.sim import warmup  # here, not at the top: python -m quadawc.sim.warmup then runs it fresh as __main__
 
-        first = warmup.before_first_run(args[-1])
-        run_kernel(*args, data, metrics)
-        if first:
-            warmup.after_first_run(args[-1])
+    # The warm-up helper compiles the quad-X's kernel; another layout, or a motor failure, compiles its own here.
+    first = flies_quad_x(scenario) and warmup.before_first_run(args[-1])
+    run_schedule(args[0], args[1], vehicle_schedule(scenario), *args[3:], data, metrics)
+    if first:
+        warmup.after_first_run(args[-1])
     if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
             and not metrics[M_RESIDUAL] <= LIMITS.awc_residual_n):
         warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {metrics[M_RESIDUAL]:.3g} N only "
