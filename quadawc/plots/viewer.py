@@ -22,6 +22,7 @@ the cursors).
 
 from __future__ import annotations
 
+import functools
 import html
 import json
 import math
@@ -105,6 +106,7 @@ def view(results, path: str | Path, *, labels=None, max_frames: int = 120, max_s
     ViewPage
     """
     import plotly.graph_objects as go
+    import plotly.io as pio
     from plotly.subplots import make_subplots
 
     path = Path(path)
@@ -142,18 +144,19 @@ def view(results, path: str | Path, *, labels=None, max_frames: int = 120, max_s
         fig.add_trace(go.Scatter(x=[0.0, 0.0], y=[lo, hi], mode="lines", line=dict(color="black", width=1.2),
                                  showlegend=False, hoverinfo="skip", name="cursor"), row=i + 1, col=2)
     moving = [i for indices in animated.values() for i in indices] + cursors
-    frames = []
+    frames = []  # plain dicts, added to the figure's own dict unvalidated (see _moving)
     for k, now in enumerate(times):
         data = [t for f in items for t in _moving(f, float(now), sensed_points)]
-        data += [go.Scatter(x=[float(now)] * 2, y=list(lim)) for lim in limits]
-        frames.append(go.Frame(name=f"{k}", data=data, traces=moving))
-    fig.frames = frames
+        data += [dict(type="scatter", x=[float(now)] * 2, y=list(lim)) for lim in limits]
+        frames.append(dict(name=f"{k}", data=data, traces=moving))
     step_ms = 1000.0 * float(times[1] - times[0])
     _controls(fig, times, step_ms)
     _layout(fig, items, end, title)
     info = {"div": _DIV, "vehicle": animated, "cursors": cursors, "frames": len(times),
             "times": _round(times, 4), "obstacles": list(drawn)}
-    body = fig.to_html(include_plotlyjs=True, full_html=False, div_id=_DIV, auto_play=False,
+    figure = fig.to_dict()
+    figure["frames"] = frames
+    body = pio.to_html(figure, validate=False, include_plotlyjs=True, full_html=False, div_id=_DIV, auto_play=False,
                        config={"displaylogo": False, "responsive": True, "scrollZoom": True})
     page = _page(title, body, items, info, len(times), max_samples, obstacles_note(*drawn))
     size = len(page.encode())
@@ -281,14 +284,20 @@ def _static(fig, flight: Flight, most: int, ranges: list) -> None:
                                      **group), row=panel + 2 - 1, col=2)
 
 
+@functools.lru_cache(maxsize=1)
+def _colorscale() -> list:
+    """:data:`_COLORSCALE` as Plotly's validation spells it out, which an unvalidated dict must do itself."""
+    import plotly.graph_objects as go
+
+    return [list(pair) for pair in go.scatter3d.Marker(colorscale=_COLORSCALE).colorscale]
+
+
 def _moving(flight: Flight, now: float, sensed: bool) -> list:
     """The traces of ``flight`` that the frames move: its vehicle's arms, rotors and the points seen.
 
     The arms (:meth:`~quadawc.plots.flight.Flight.arms`) are one line trace, broken between
     arms; the rotors one marker each, N of them (a failed rotor too: its colour shows its speed).
     """
-    import plotly.graph_objects as go
-
     row = int(flight.rows_at([now])[0])
     centre, rotors = flight.frame(row, _VEHICLE_SCALE)
     points = []
@@ -299,23 +308,24 @@ def _moving(flight: Flight, now: float, sensed: bool) -> list:
     held = flight.saturated(np.array([row]))[0]
     seen = flight.sensed_points(row) if sensed else np.empty((0, 3))
     group = dict(legendgroup=flight.label, showlegend=False)
+    # Plain dicts, as Plotly's JSON has them: each frame repeats these traces, and building
+    # them as validated graph objects took most of the page's time (benchmarks/README.md).
     return [
-        go.Scatter3d(x=_round(arms[:, 0]), y=_round(arms[:, 1]), z=_round(-arms[:, 2]), mode="lines",
-                     line=dict(color="#222222", width=6), name=f"{flight.label}: vehicle", hoverinfo="skip",
-                     **group),
-        go.Scatter3d(x=_round(rotors[:, 0]), y=_round(rotors[:, 1]), z=_round(-rotors[:, 2]), mode="markers",
-                     marker=dict(size=[9 if h else 6 for h in held], color=_round(closeness, 3),
-                                 colorscale=_COLORSCALE, cmin=0.0, cmax=1.0,
-                                 symbol=["diamond" if h else "circle" for h in held],
-                                 line=dict(color="red", width=2)),
-                     name=f"{flight.label}: rotors",
-                     text=[f"w{i + 1} = {flight.speeds[row, i]:.0f} rad/s" + (" (held at w_max)" if held[i] else "")
-                           for i in range(flight.rotors)],
-                     hovertemplate="%{text}<extra>" + html.escape(flight.label) + f" t = {now:.2f} s</extra>",
-                     **group),
-        go.Scatter3d(x=_round(seen[:, 0], 3), y=_round(seen[:, 1], 3), z=_round(-seen[:, 2], 3), mode="markers",
-                     marker=dict(size=2, color=flight.color, opacity=0.6), name=f"{flight.label}: sensed points",
-                     hoverinfo="skip", **group),
+        dict(type="scatter3d", x=_round(arms[:, 0]), y=_round(arms[:, 1]), z=_round(-arms[:, 2]), mode="lines",
+             line=dict(color="#222222", width=6), name=f"{flight.label}: vehicle", hoverinfo="skip", **group),
+        dict(type="scatter3d", x=_round(rotors[:, 0]), y=_round(rotors[:, 1]), z=_round(-rotors[:, 2]),
+             mode="markers",
+             marker=dict(size=[9 if h else 6 for h in held], color=_round(closeness, 3),
+                         colorscale=_colorscale(), cmin=0.0, cmax=1.0,
+                         symbol=["diamond" if h else "circle" for h in held],
+                         line=dict(color="red", width=2)),
+             name=f"{flight.label}: rotors",
+             text=[f"w{i + 1} = {flight.speeds[row, i]:.0f} rad/s" + (" (held at w_max)" if held[i] else "")
+                   for i in range(flight.rotors)],
+             hovertemplate="%{text}<extra>" + html.escape(flight.label) + f" t = {now:.2f} s</extra>", **group),
+        dict(type="scatter3d", x=_round(seen[:, 0], 3), y=_round(seen[:, 1], 3), z=_round(-seen[:, 2], 3),
+             mode="markers", marker=dict(size=2, color=flight.color, opacity=0.6),
+             name=f"{flight.label}: sensed points", hoverinfo="skip", **group),
     ]
 
 

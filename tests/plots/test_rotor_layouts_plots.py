@@ -179,10 +179,11 @@ def test_the_viewer_page_draws_six_rotors_a_failed_one_too(hexa, tmp_path):
     # After the failure: rotor 5 is still drawn, its colour speed 0.
     (flight,) = flights(hexa)
     vehicle, markers, _ = _moving(flight, FAILED_AT_S + 0.2, False)
-    assert len(markers.x) == 6 and markers.marker.color[FAILED - 1] == 0.0
-    assert markers.text[FAILED - 1].startswith(f"w{FAILED} = 0 rad/s")
+    assert len(markers["x"]) == 6 and markers["marker"]["color"][FAILED - 1] == 0.0
+    assert markers["text"][FAILED - 1].startswith(f"w{FAILED} = 0 rad/s")
     centre, _ = flight.frame(_after_failure(flight), 3.0)
-    np.testing.assert_allclose([vehicle.x[0], vehicle.y[0], vehicle.z[0]], [*centre[:2], -centre[2]], atol=1e-4)
+    np.testing.assert_allclose([vehicle["x"][0], vehicle["y"][0], vehicle["z"][0]], [*centre[:2], -centre[2]],
+                               atol=1e-4)
 
 
 def test_the_replay_draws_six_arms_and_six_rotors(hexa, tmp_path):
