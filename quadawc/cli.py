@@ -70,12 +70,15 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     _progress(f"flying the paper's three cases, Case 3 under both readings of the AWC's deadzone "
               f"(up to {args.max_duration:g} s each)...")
-    results = run_cases(max_duration_s=args.max_duration, progress=_progress)
-    table = write_paper_outputs(results, out, time_series_format=args.format)
     from quadawc.analysis.reproduce import LABELS
-    from quadawc.plots.commands import write_paper_views
+    from quadawc.plots.commands import need_viewer, write_paper_views
 
-    write_paper_views({LABELS[c]: r for c, r in results.items()}, out, animate=args.animate)  # view.html, replay.mp4
+    if args.animate:
+        need_viewer("--animate")  # before any flight
+    results = run_cases(max_duration_s=args.max_duration, progress=_progress)
+    # view.html (and replay.mp4) drawn beside the figures, in a process of its own.
+    views = (write_paper_views, ({LABELS[c]: r for c, r in results.items()}, out, args.animate))
+    table = write_paper_outputs(results, out, time_series_format=args.format, beside=[views])
     print("Table 1 (paper gains):")
     print(format_table1(table))
     designed_gains = None

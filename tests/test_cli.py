@@ -223,7 +223,9 @@ def test_an_error_in_the_other_process_reaches_the_caller(tmp_path):
     from quadawc.analysis.reproduce import _run_jobs
 
     with pytest.raises(OSError, match="cannot write"):
-        _run_jobs([], [(_fails, (tmp_path / "x.png",))], workers=2)
+        _run_jobs([], [[(_fails, (tmp_path / "x.png",))]], workers=2)
+    with pytest.raises(OSError, match="cannot write"):  # from the third process too
+        _run_jobs([], [[], [(_fails, (tmp_path / "y.png",))]], workers=2)
 
 
 def test_vehicles_lists_the_presets_with_margins_and_sources(capsys):

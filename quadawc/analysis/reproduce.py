@@ -14,7 +14,7 @@ import dataclasses
 import json
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 from quadawc.plots.flight import SCENE_SUFFIX, write_scene
 from quadawc.plots.figures import (plot_distance, plot_euler_angles, plot_propeller_speeds, plot_trajectories,
@@ -165,14 +165,15 @@ def format_table1(table: dict) -> str:
 
 
 def write_paper_outputs(results: dict[str, Result], out: Path, *, time_series_format: str = "parquet",
-                        suffix: str = "", workers: int | None = None) -> dict:
+                        suffix: str = "", workers: int | None = None, beside: Sequence = ()) -> dict:
     """Write table1.json/.md, Figures 6-14 and each flight's time series and scene into ``out``.
 
     Figures 6 and 10 draw all four flights; Figures 9, 13 and 14 draw Case 3 under both
     readings (one panel each). The figures and files are independent: with ``workers`` > 1
     (default: 2 where the machine has two cores or more; on Linux, which forks safely), a
     forked process draws Figures 10-14 while this one draws Figures 6-9 and writes the
-    time series.
+    time series. ``beside``, jobs ``(function, args)`` (``quadawc paper``'s view page), runs
+    meanwhile in a third process, or after the figures without forking.
     """
     out.mkdir(parents=True, exist_ok=True)
     table = table1(results)
@@ -202,7 +203,7 @@ def write_paper_outputs(results: dict[str, Result], out: Path, *, time_series_fo
                                     "Figure 13: translational velocities, Case 3, both readings", three_labels)))
     there.append((plot_euler_angles, (threes, out / f"fig14_euler_angles_case3{suffix}.png",
                                       "Figure 14: Euler angles, Case 3, both readings", three_labels)))
-    _run_jobs(here, there, workers)
+    _run_jobs(here, [there, list(beside)], workers)
     return table
 
 
@@ -211,24 +212,26 @@ def _run_all(jobs) -> None:
         function(*args)
 
 
-def _run_jobs(here: list, there: list, workers: int | None) -> None:
-    """Run ``there`` in a forked process while this one runs ``here`` (or both here)."""
+def _run_jobs(here: list, others: list[list], workers: int | None) -> None:
+    """Run each list of ``others`` in a forked process of its own while this one runs ``here`` (or all here)."""
     import multiprocessing
     import os
     import sys
 
+    others = [jobs for jobs in others if jobs]
     if workers is None:
         workers = 2 if (os.cpu_count() or 1) > 1 else 1
     # Forking is safe on Linux; elsewhere (macOS system libraries) it is not assured.
     if workers < 2 or not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
-        _run_all(here + there)
+        _run_all(here + [job for jobs in others for job in jobs])
         return
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
-        future = pool.submit(_run_all, there)
+    with ProcessPoolExecutor(max_workers=len(others), mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = [pool.submit(_run_all, jobs) for jobs in others]
         _run_all(here)
-        future.result()  # re-raises an error of the other process here
+        for future in futures:
+            future.result()  # re-raises an error of another process here
 
 
 def layout_sensitivity(layouts=None, *, max_duration_s: float = 60.0, gains: Gains | dict | None = None,

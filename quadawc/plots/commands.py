@@ -14,7 +14,7 @@ from pathlib import Path
 
 from quadawc.plots.flight import SCENE_SUFFIX, write_scene
 
-__all__ = ["add_view_commands", "write_run_views", "write_paper_views", "have_viewer"]
+__all__ = ["add_view_commands", "write_run_views", "write_paper_views", "have_viewer", "need_viewer"]
 
 
 def _say(message: str) -> None:
@@ -28,7 +28,7 @@ def have_viewer() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("plotly", "imageio_ffmpeg"))
 
 
-def _need_viewer(what: str) -> None:
+def need_viewer(what: str) -> None:
     if not have_viewer():
         raise ValueError(f"{what} needs plotly and imageio-ffmpeg: pip install 'quadawc[view]'")
 
@@ -54,7 +54,7 @@ def write_run_views(result, out: Path, animate: bool = False) -> list[str]:
     """``quadawc run``'s scene file (always) and, with ``animate``, its replay ``replay.mp4``."""
     written = [write_scene(result, out / f"timeseries{SCENE_SUFFIX}").name]
     if animate:
-        _need_viewer("--animate")
+        need_viewer("--animate")
         _say("animating " + _animate(result, out / "replay.mp4"))
         written.append("replay.mp4")
     return written
@@ -68,7 +68,7 @@ def write_paper_views(results: dict, out: Path, animate: bool = False) -> list[s
     """
     written = []
     if animate:
-        _need_viewer("--animate")
+        need_viewer("--animate")
     if have_viewer():
         _say("wrote " + _view(results, out / "view.html", title="quadawc paper: the three cases"))
         written.append("view.html")
@@ -81,7 +81,7 @@ def write_paper_views(results: dict, out: Path, animate: bool = False) -> list[s
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    _need_viewer("quadawc animate")
+    need_viewer("quadawc animate")
     out = Path(args.out)
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise ValueError(f"--out: expected a .mp4 or .gif file name, got {args.out!r}")
@@ -98,7 +98,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    _need_viewer("quadawc view")
+    need_viewer("quadawc view")
     out = Path(args.out)
     if out.suffix.lower() not in (".html", ".htm"):
         raise ValueError(f"--out: expected an .html file name, got {args.out!r}")
