@@ -90,7 +90,7 @@ def inline_jit(function):
     return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract"})(function)
 
 
-def by_vehicle(quad, rotors):
+def by_vehicle(quad, rotors, *, inline: bool = True):
     """One function with two bodies, chosen by the type of its argument ``vehicle``.
 
     ``quad`` (compiled with :func:`jit` or :func:`inline_jit`) runs for the paper's quad-X,
@@ -99,7 +99,11 @@ def by_vehicle(quad, rotors):
     class has ``multirotor = True``). Compiled, the type picks the body when the caller is
     typed, so a quad-X flight compiles exactly the code it compiled before layouts existed,
     and an inlined body stays inlined; with the JIT off, the argument's class picks it at
-    run time.
+    run time. ``inline=False`` compiles the chosen inlined body as a function of its own,
+    which LLVM inlines: Numba's typed inlining of an overload costs compile time at every
+    call site. Only where the quad-X's body takes scalars and tuples and has no multiply-add:
+    an array argument would be reference counted at each call, and FMA contraction is
+    decided per function (the other layouts' bodies are not held to the quad-X's rounding).
     """
     import inspect
 
@@ -129,9 +133,20 @@ def by_vehicle(quad, rotors):
         return dispatch
 
     def implementation(function, body):
-        # An inlined body is inlined as it was; a compiled one is called.
+        # An inlined body is inlined as it was (or, with inline=False, compiled on its own); a compiled one is called.
         inlined = getattr(function, "targetoptions", {}).get("inline") == "always"
         return body if inlined else namespace["call_quad" if function is quad else "call_rotors"]
+
+    if not inline:
+        def typing_never(*types_):
+            instance = getattr(types_[names.index("vehicle")], "instance_class", None)
+            return bodies[1] if getattr(instance, "multirotor", False) else bodies[0]
+
+        namespace["_typing"] = typing_never
+        exec(f"def typing({arguments}):\n    return _typing({arguments})\n", namespace)  # noqa: S102
+        overload(dispatch, jit_options={"error_model": "numpy", "fastmath": {"contract"}, "nogil": True},
+                 inline="never")(namespace["typing"])
+        return dispatch
 
     def typing(*types_):
         vehicle_type = types_[names.index("vehicle")]

@@ -68,7 +68,7 @@ def _hover_squared_speed_rotors(vehicle):
     return vehicle.mass * vehicle.gravity / total
 
 
-hover_squared_speed = by_vehicle(_hover_squared_speed_quad, _hover_squared_speed_rotors)
+hover_squared_speed = by_vehicle(_hover_squared_speed_quad, _hover_squared_speed_rotors, inline=False)
 
 
 @inline_jit
@@ -82,7 +82,7 @@ def _rotor_slots_rotors(vehicle):
     return MAX_ROTORS
 
 
-rotor_slots = by_vehicle(_rotor_slots_quad, _rotor_slots_rotors)
+rotor_slots = by_vehicle(_rotor_slots_quad, _rotor_slots_rotors, inline=False)
 
 
 @inline_jit
@@ -96,7 +96,7 @@ def _rotor_limit_rotors(vehicle, i):
     return vehicle.limits[i]
 
 
-rotor_limit = by_vehicle(_rotor_limit_quad, _rotor_limit_rotors)
+rotor_limit = by_vehicle(_rotor_limit_quad, _rotor_limit_rotors, inline=False)
 
 
 @inline_jit
@@ -125,7 +125,7 @@ def _speed_range_rotors(vehicle):
     return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), vehicle.limits
 
 
-speed_range = by_vehicle(_speed_range_quad, _speed_range_rotors)
+speed_range = by_vehicle(_speed_range_quad, _speed_range_rotors, inline=False)
 
 
 @inline_jit
@@ -173,7 +173,7 @@ def _inverse_mixer_rotors(thrust, tau1, tau2, tau3, vehicle):
             _allocated(a, 6, thrust, tau1, tau2, tau3), _allocated(a, 7, thrust, tau1, tau2, tau3))
 
 
-inverse_mixer = by_vehicle(_inverse_mixer_quad, _inverse_mixer_rotors)
+inverse_mixer = by_vehicle(_inverse_mixer_quad, _inverse_mixer_rotors, inline=False)
 
 
 @inline_jit
@@ -203,7 +203,7 @@ def _mix_rotors(squared, vehicle):
     return t, r, p, y
 
 
-mix = by_vehicle(_mix_quad, _mix_rotors)
+mix = by_vehicle(_mix_quad, _mix_rotors, inline=False)
 
 
 @inline_jit
