@@ -99,6 +99,12 @@ def test_an_exact_loop_solved_worse_than_the_tolerance_warns(monkeypatch, tmp_pa
     propeller = dataclasses.replace(paper(3, duration_s=0.5), awc_deadzone="propeller")
     with pytest.warns(AwcResidualWarning, match="paper-case3: the AWC's algebraic loop was solved to .* N only"):
         simulate(propeller)
+    from quadawc.sim.stepper import Flight
+
+    flight = Flight(propeller)
+    flight.advance(10**9)
+    with pytest.warns(AwcResidualWarning, match="paper-case3: the AWC's algebraic loop was solved to"):
+        flight.result()  # the step-wise API warns as simulate does, once
     import warnings
 
     with warnings.catch_warnings():

@@ -33,6 +33,16 @@ class AwcResidualWarning(RuntimeWarning):
     """A flight whose exact AWC loop was not solved to :attr:`quadawc.validate.Limits.awc_residual_n`."""
 
 
+def warn_unsolved_loop(scenario: Scenario, residual: float, stacklevel: int = 2) -> None:
+    """Warn (:class:`AwcResidualWarning`) if ``scenario``'s exact AWC loop was solved only to ``residual`` (N, N m),
+    more than :attr:`quadawc.validate.Limits.awc_residual_n`."""
+    if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
+            and not residual <= LIMITS.awc_residual_n):
+        warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {residual:.3g} N only "
+                      f"(more than {LIMITS.awc_residual_n:g} N): the run's AWC terms are not the loop's solution",
+                      AwcResidualWarning, stacklevel=stacklevel)
+
+
 def _fly(scenario: Scenario, log) -> Result:
     """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
     log_every, logging = resolve_log(scenario, log)
@@ -48,11 +58,7 @@ def _fly(scenario: Scenario, log) -> Result:
     run_schedule(args[0], args[1], vehicle_schedule(scenario), *args[3:], data, metrics)
     if first:
         warmup.after_first_run(args[-1])
-    if (scenario.saturation and scenario.awc_loop == "exact" and scenario.strategy.startswith("paper-static")
-            and not metrics[M_RESIDUAL] <= LIMITS.awc_residual_n):
-        warnings.warn(f"{scenario.name}: the AWC's algebraic loop was solved to {metrics[M_RESIDUAL]:.3g} N only "
-                      f"(more than {LIMITS.awc_residual_n:g} N): the run's AWC terms are not the loop's solution",
-                      AwcResidualWarning, stacklevel=3)
+    warn_unsolved_loop(scenario, metrics[M_RESIDUAL], stacklevel=4)
     rows = int(metrics[M_ROWS])
     # A flight that ended early keeps only the rows it wrote, not the room for its duration.
     data = data[:rows].copy() if rows < data.shape[0] else data

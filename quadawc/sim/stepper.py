@@ -27,10 +27,11 @@ from quadawc.model.wind import encode_wind
 from quadawc.scenario.scenario import Scenario
 from quadawc.sim.kernel import (CARRY_FLOATS, CARRY_INTEGERS, C_ROWS, C_STEP, C_TERMINATION, F_DISTANCE, F_PATH, F_TIME,
                                 finish_metrics, fly_schedule, new_workspace, start_metrics)
-from quadawc.sim.layout import M_ROWS, N_METRICS, RUNNING, Termination
+from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_METRICS, RUNNING, Termination
 from quadawc.sim.pack import (check_log_budget, control_params, flies_quad_x, log_rows, log_width, pack, resolve_log,
                               vehicle_schedule)
 from quadawc.sim.result import Result
+from quadawc.sim.runner import warn_unsolved_loop
 from quadawc.validate import integer, vector
 
 __all__ = ["Flight"]
@@ -61,6 +62,7 @@ class Flight:
         (initial, self._destination, self._vehicle, self._gains, self._guidance, self._directions, self._world,
          self._wind_table, self._wind_series, self._settings, self._strategy) = pack(scenario, log_every)
         self._schedule = vehicle_schedule(scenario)  # the vehicle through the flight (motor failures)
+        self._warned = False
         self._log = np.full((log_rows(self._settings, logging), log_width(scenario)), np.nan)
         self._metrics = np.empty(N_METRICS)
         self._workspace = new_workspace(initial, self._directions.shape[1], self._settings.substeps,
@@ -163,4 +165,7 @@ class Flight:
         finish_metrics(metrics, self._integers[C_TERMINATION], self.time_s, float(self._floats[F_PATH]), distance,
                        self._integers[C_ROWS], self._settings.control_step)
         data = self._log[:int(metrics[M_ROWS])].copy()
+        if self.done and not self._warned:  # as simulate warns, once
+            self._warned = True
+            warn_unsolved_loop(self.scenario, metrics[M_RESIDUAL], stacklevel=3)
         return Result.from_kernel(self.scenario, metrics, data, running=not self.done)
