@@ -1,5 +1,8 @@
 """Kernel speed: one vehicle's real-time factor, compile times, and batch throughput.
 
+Batches are flown twice in the same process, in turn: with flights in SIMD lanes (the
+default, :mod:`quadawc.sim.lanes`) and with every flight alone (``lanes=False``).
+
 Run: ``python benchmarks/bench_kernel.py`` (about two minutes on 2 cores). Prints Markdown
 tables. Each measurement that involves compilation or memory runs in a fresh process.
 """
@@ -48,16 +51,18 @@ for i in range(n):
     gust = quadawc.RectangularGust(float(rng.uniform(0, 3.0)), (float(np.cos(angle)), float(np.sin(angle)), 0.0),
                                    1.0, 3.0)
     scenarios.append(dataclasses.replace(base, wind=(gust,), strategy=mix[i %% len(mix)]))
-quadawc.simulate_batch(scenarios[:2])  # load the compiled kernel
+quadawc.simulate_batch(scenarios[:8])  # load the compiled kernels, in lanes and alone
+quadawc.simulate_batch(scenarios[:8], lanes=False)
 rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-wall = math.inf
-for _ in range(3 if n <= 1000 else 1):  # best of three (one run for N = 10000)
-    t = time.perf_counter()
-    results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=2048)
-    wall = min(wall, time.perf_counter() - t)
+wall = {True: math.inf, False: math.inf}
+for _ in range(3 if n <= 1000 else 1):  # best of three (one run for N = 10000), in lanes and alone in turn
+    for lanes in (True, False):
+        t = time.perf_counter()
+        results = quadawc.simulate_batch(scenarios, log="summary", chunk_size=2048, lanes=lanes)
+        wall[lanes] = min(wall[lanes], time.perf_counter() - t)
 steps = sum(round(r.duration_s * 1000) + 1 for r in results)
-print(json.dumps({"n": n, "wall_s": wall, "vehicle_steps": steps, "peak_rss_mb": resource.getrusage(
-    resource.RUSAGE_SELF).ru_maxrss / 1024, "rss_before_mb": rss_before / 1024,
+print(json.dumps({"n": n, "wall_s": wall[True], "alone_wall_s": wall[False], "vehicle_steps": steps,
+    "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "rss_before_mb": rss_before / 1024,
     "reached": sum(r.reached for r in results)}))
 """
 
@@ -90,9 +95,10 @@ def main() -> None:
         for n in [int(v) for v in args.sizes.split(",")]:
             r = run_child(BATCH % (n, mix), {"NUMBA_CACHE_DIR": cache})
             rows.append([n, f"{r['wall_s']:.3f}", r["vehicle_steps"], f"{r['vehicle_steps'] / r['wall_s']:.3e}",
+                         f"{r['vehicle_steps'] / r['alone_wall_s']:.3e}", f"{r['alone_wall_s'] / r['wall_s']:.2f}",
                          f"{r['rss_before_mb']:.0f}", f"{r['peak_rss_mb']:.0f}"])
-        print(table(["N", "wall (s)", "vehicle-steps", "vehicle-steps/s", "RSS before (MB)", "peak RSS (MB)"],
-                    rows))
+        print(table(["N", "wall (s)", "vehicle-steps", "vehicle-steps/s", "each flight alone (vehicle-steps/s)",
+                     "lanes / alone", "RSS before (MB)", "peak RSS (MB)"], rows))
 
 
 if __name__ == "__main__":

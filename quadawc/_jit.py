@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["jit", "inline_jit", "by_vehicle", "CACHE_DIR", "SOURCE_DIGEST"]
+__all__ = ["jit", "inline_jit", "by_vehicle", "by_lanes", "CACHE_DIR", "SOURCE_DIGEST"]
 
 
 def _source_digest() -> str:
@@ -72,7 +72,7 @@ def jit(function):
 
     Compiled code releases the GIL (``nogil=True``): batches run flights on Python threads.
     """
-    return numba.njit(cache=True, error_model="numpy", nogil=True, fastmath={"contract"})(function)
+    return numba.njit(cache=True, error_model="numpy", nogil=True)(function)
 
 
 def inline_jit(function):
@@ -87,7 +87,7 @@ def inline_jit(function):
     rounding can change (FMA contraction and common products are decided per function)
     and so can the speed (benchmarks/README.md).
     """
-    return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract"})(function)
+    return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(function)
 
 
 def by_vehicle(quad, rotors, *, inline: bool = True):
@@ -144,7 +144,7 @@ def by_vehicle(quad, rotors, *, inline: bool = True):
 
         namespace["_typing"] = typing_never
         exec(f"def typing({arguments}):\n    return _typing({arguments})\n", namespace)  # noqa: S102
-        overload(dispatch, jit_options={"error_model": "numpy", "fastmath": {"contract"}, "nogil": True},
+        overload(dispatch, jit_options={"error_model": "numpy", "nogil": True},
                  inline="never")(namespace["typing"])
         return dispatch
 
@@ -157,8 +157,52 @@ def by_vehicle(quad, rotors, *, inline: bool = True):
 
     namespace["_typing"] = typing
     exec(f"def typing({arguments}):\n    return _typing({arguments})\n", namespace)  # noqa: S102
-    overload(dispatch, jit_options={"error_model": "numpy", "fastmath": {"contract"}}, inline="always")(
+    overload(dispatch, jit_options={"error_model": "numpy"}, inline="always")(
         namespace["typing"])
+    return dispatch
+
+
+def by_lanes(scalar, vector):
+    """One function with two bodies: ``vector`` where an argument is SIMD lanes, else ``scalar``.
+
+    Lanes (:mod:`quadawc._lanes`) hold four flights' values. A stage function written for
+    numbers compiles for lanes as it is, except where it branches on its data: such a
+    function gets a second body (``vector``) that computes, lane by lane, exactly what
+    ``scalar`` computes, branch-free or with a scalar fall-back. The chosen body is
+    compiled as a function of its own, which LLVM inlines: Numba's inlining of an
+    overload's branches breaks its SSA pass (``NumbaIRAssumptionWarning``). So, as for
+    :func:`by_vehicle` with ``inline=False``, only for functions of scalars and tuples.
+    With the JIT off there are no lanes, and this is ``scalar``.
+    """
+    import inspect
+
+    from numba.extending import overload
+
+    bodies = (getattr(scalar, "py_func", scalar), getattr(vector, "py_func", vector))
+    names = list(inspect.signature(bodies[0]).parameters)
+    if list(inspect.signature(bodies[1]).parameters) != names:
+        raise TypeError(f"by_lanes: {bodies[0].__name__} and {bodies[1].__name__} need the same parameters")
+    if numba.config.DISABLE_JIT:
+        return scalar
+    arguments = ", ".join(names)
+    namespace = {"_scalar": scalar}
+    exec(f"def dispatch({arguments}):\n    return _scalar({arguments})\n", namespace)  # noqa: S102
+    dispatch = namespace["dispatch"]
+    dispatch.__name__ = dispatch.__qualname__ = bodies[0].__name__.lstrip("_").removesuffix("_scalar")
+    dispatch.__module__ = bodies[0].__module__
+    dispatch.__doc__ = bodies[0].__doc__
+    dispatch.py_func = bodies[0]
+    dispatch.scalar, dispatch.vector = scalar, vector
+
+    def typing(*types_):
+        from quadawc._lanes import LaneMask, Lanes
+
+        return bodies[1] if any(isinstance(t, (Lanes, LaneMask)) for t in types_) else bodies[0]
+
+    namespace["_typing"] = typing
+    exec(f"def typing({arguments}):\n    return _typing({arguments})\n", namespace)  # noqa: S102
+    overload(dispatch, jit_options={"error_model": "numpy", "nogil": True},
+             inline="never")(namespace["typing"])
     return dispatch
 
 

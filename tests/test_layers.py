@@ -7,7 +7,7 @@ import quadawc
 
 PACKAGE = Path(quadawc.__file__).parent
 #: The layers in order, as README.md draws them ("quadawc" is the top-level package: its API and version).
-LAYERS = ["_jit", "validate", "model", "control", "strategies", "design", "scenario", "sim", "quadawc", "envs", "campaign",
+LAYERS = ["_lanes", "_jit", "validate", "model", "control", "strategies", "design", "scenario", "sim", "quadawc", "envs", "campaign",
           "plots", "analysis", "cli"]
 
 

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from quadawc._jit import inline_jit
+from quadawc._jit import by_lanes, inline_jit
+from quadawc._lanes import WIDTH, all_lanes, lane, where, with_lane
 from quadawc.model.dynamics import STATE_SIZE, state_derivative
 
 __all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "rk4_tuple", "rk4_tuple_trig", "shifted_sin_cos"]
@@ -31,7 +32,7 @@ RK4_ORDER = 4
 
 
 @inline_jit
-def shifted_sin_cos(sin_a, cos_a, d):
+def _shifted_sin_cos(sin_a, cos_a, d):
     """(sin(a + d), cos(a + d)) from sin a, cos a and an increment d (rad).
 
     An integrator stage moves an Euler angle by a small d (h/2 times a rate: 5e-4 rad per
@@ -53,6 +54,34 @@ def shifted_sin_cos(sin_a, cos_a, d):
     else:
         sin_d, cos_d = math.sin(d), math.cos(d)
     return sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d
+
+
+@inline_jit
+def _shifted_sin_cos_lanes(sin_a, cos_a, d):
+    """:func:`shifted_sin_cos` of lanes (:mod:`quadawc._lanes`): each lane as the scalar function computes it.
+
+    Both series are evaluated in every lane and the one the scalar function would take is
+    selected; a lane with |d| >= 1/16 (or NaN) takes ``math.sin`` and ``math.cos`` on its own.
+    """
+    d2 = d * d
+    sin_short = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0)))
+    cos_short = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0)))
+    sin_long = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0)))))
+    cos_long = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (
+        1.0 / 40320.0 + d2 * (-1.0 / 3628800.0)))))
+    small = abs(d) < 0.00390625
+    sin_d = where(small, sin_short, sin_long)
+    cos_d = where(small, cos_short, cos_long)
+    series = abs(d) < 0.0625
+    if not all_lanes(series):
+        for i in range(WIDTH):
+            if not lane(series, i):
+                sin_d = with_lane(sin_d, i, math.sin(lane(d, i)))
+                cos_d = with_lane(cos_d, i, math.cos(lane(d, i)))
+    return sin_a * cos_d + cos_a * sin_d, cos_a * cos_d - sin_a * sin_d
+
+
+shifted_sin_cos = by_lanes(_shifted_sin_cos, _shifted_sin_cos_lanes)
 
 
 @inline_jit

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadawc._jit import by_vehicle, inline_jit, jit
+from quadawc._jit import by_lanes, by_vehicle, inline_jit, jit
+from quadawc._lanes import where
 from quadawc.model.rotors import MAX_ROTORS
 
 __all__ = [
@@ -129,13 +130,22 @@ speed_range = by_vehicle(_speed_range_quad, _speed_range_rotors, inline=False)
 
 
 @inline_jit
-def saturate(value, lower, upper):
+def _saturate(value, lower, upper):
     """Scalar saturation function, eq. (1): ``value`` clipped to ``[lower, upper]``."""
     if value < lower:
         return lower
     if value > upper:
         return upper
     return value
+
+
+@inline_jit
+def _saturate_lanes(value, lower, upper):
+    """:func:`saturate` lane by lane (:mod:`quadawc._lanes`), branch-free: the same value in every lane, NaN too."""
+    return where(value < lower, lower, where(value > upper, upper, value))
+
+
+saturate = by_lanes(_saturate, _saturate_lanes)
 
 
 @inline_jit

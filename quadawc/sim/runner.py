@@ -7,6 +7,10 @@ core, which take the next flight as they free up (flights end at different times
 single flight and a batched one go through the same compiled function, so a batched run
 equals the loop of single runs bit for bit, and a flight that diverges or collides ends
 alone. Each flight's arrays are its own, so no reference count is shared between threads.
+
+Flights of a batch that can share SIMD lanes (:func:`quadawc.sim.lanes.lane_key`) fly
+four at a time in one thread (:func:`quadawc.sim.lanes.fly_lanes`), through the same
+stage functions compiled for lanes, and equal their flights alone bit for bit too.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import numpy as np
 from quadawc.scenario.scenario import Scenario
 from quadawc.validate import LIMITS, integer, within
 from quadawc.sim.kernel import run_schedule
+from quadawc.sim.lanes import WIDTH, fly_group, lane_key
 from quadawc.sim.layout import M_RESIDUAL, M_ROWS, N_METRICS
 from quadawc.sim.pack import (check_log_budget, flies_quad_x, log_bytes, log_rows, log_width, pack, resolve_log,
                               vehicle_schedule)
@@ -65,6 +70,42 @@ def _fly(scenario: Scenario, log) -> Result:
     return Result.from_kernel(scenario, metrics, data)
 
 
+def _fly_lanes(scenarios: list[Scenario], packed: list) -> list[Result]:
+    """Fly up to WIDTH scenarios of one lane key together in SIMD lanes (:mod:`quadawc.sim.lanes`)."""
+    metrics = fly_group(packed)
+    results = []
+    for scenario, row in zip(scenarios, metrics):
+        warn_unsolved_loop(scenario, row[M_RESIDUAL], stacklevel=4)
+        results.append(Result.from_kernel(scenario, row.copy(), np.empty((0, log_width(scenario)))))
+    return results
+
+
+def _tasks(chunk: list[Scenario], log, lanes: bool) -> list[tuple[list[int], list]]:
+    """The chunk's flights as tasks: (indices, packed) of a group flown in lanes, or ([i], []) of a flight alone.
+
+    Flights of one :func:`quadawc.sim.lanes.lane_key` go in groups of WIDTH in their
+    order; the key's last group may have fewer (its other lanes fly copies).
+    """
+    groups: dict = {}
+    tasks: list[tuple[list[int], list]] = []
+    for i, scenario in enumerate(chunk):
+        key = None
+        if lanes:
+            log_every, logging = resolve_log(scenario, log)
+            packed = pack(scenario, log_every)
+            key = lane_key(scenario, packed, logging)
+        if key is None:
+            tasks.append(([i], []))
+            continue
+        group = groups.setdefault(key, ([], []))
+        group[0].append(i)
+        group[1].append(packed)
+        if len(group[0]) == WIDTH:
+            tasks.append(groups.pop(key))
+    tasks.extend(groups.values())
+    return tasks
+
+
 def simulate_batch(
     scenarios: Sequence[Scenario],
     *,
@@ -72,6 +113,7 @@ def simulate_batch(
     workers: int | None = None,
     chunk_size: int = 512,
     progress: Callable[[int, int], None] | None = None,
+    lanes: bool = True,
 ) -> list[Result]:
     """Fly many independent scenarios at once, on all cores; results in the given order.
 
@@ -87,6 +129,11 @@ def simulate_batch(
         Threads to use (default: one per core).
     chunk_size : int
         Scenarios between two calls of ``progress(done, total)``.
+    lanes : bool
+        Fly flights that can share SIMD lanes (:mod:`quadawc.sim.lanes`: the same vehicle,
+        gains, guidance, sensor, settings and strategy; the paper's controller on a quad-X
+        without motor dynamics; summary logging) four at a time in one thread, each lane
+        equal bit for bit to the flight alone. False flies every flight alone.
 
     Returns
     -------
@@ -107,13 +154,22 @@ def simulate_batch(
     results: list[Result] = []
     threads = min(workers, len(scenarios))
     pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="quadawc") if threads > 1 else None
+
+    def run(task: tuple[list[int], list]) -> list[Result]:
+        indices, packed = task
+        if packed:
+            return _fly_lanes([chunk[i] for i in indices], packed)
+        return [_fly(chunk[indices[0]], log)]
+
     try:
         for start in range(0, len(scenarios), chunk_size):
             chunk = scenarios[start:start + chunk_size]
-            if pool is None:
-                results.extend(_fly(scenario, log) for scenario in chunk)
-            else:
-                results.extend(pool.map(_fly, chunk, [log] * len(chunk)))
+            tasks = _tasks(chunk, log, lanes)
+            done: list[Result | None] = [None] * len(chunk)
+            for (indices, _), flown in zip(tasks, map(run, tasks) if pool is None else pool.map(run, tasks)):
+                for i, result in zip(indices, flown):
+                    done[i] = result
+            results.extend(done)
             if progress is not None:
                 progress(len(results), len(scenarios))
     finally:

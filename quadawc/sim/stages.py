@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 
 from quadawc._jit import inline_jit, jit
+from quadawc._lanes import all_lanes, where
 from quadawc.control.guidance import attractive_velocity
 from quadawc.control.laws import (attitude_control, desired_attitude_trig, desired_body_rate, filtered_derivative,
                                   thrust_control)
@@ -52,7 +53,7 @@ from quadawc.sim.layout import (C_AWC, C_CLEARANCE, C_CMD, C_DELIVERED, C_DISTAN
                                 M_SATURATED, M_TILT, REACHED, RUNNING, TIMED_OUT, TIPPED_OVER)
 
 __all__ = ["clearance", "pose", "sense", "guide", "reference", "nominal_wrench", "actuate", "lag", "deliver", "measure", "terminate",
-           "log_row", "advance"]
+           "still_running", "log_row", "advance"]
 
 
 @inline_jit
@@ -237,10 +238,11 @@ def measure(metrics, saturation, nominal_squared, squared_cmd, squared, vehicle,
         max_squared = rotor_limit(vehicle, i)  # w_max^2, less for a limited or failed rotor
         metrics[M_MAX_CMD] = max(metrics[M_MAX_CMD], squared_cmd[i])
         metrics[M_MAX_SPEED] = max(metrics[M_MAX_SPEED], squared[i])
-        out_of_reach = out_of_reach or (squared_cmd[i] < 0.0 or squared_cmd[i] > max_squared
-                                        or nominal_squared[i] < 0.0 or nominal_squared[i] > max_squared)
-    if saturation and out_of_reach:
-        metrics[M_SATURATED] += 1.0
+        # | rather than or: the same for booleans, and lane by lane for flights in lanes (quadawc._lanes)
+        out_of_reach = (out_of_reach | (squared_cmd[i] < 0.0) | (squared_cmd[i] > max_squared)
+                        | (nominal_squared[i] < 0.0) | (nominal_squared[i] > max_squared))
+    if saturation:
+        metrics[M_SATURATED] = where(out_of_reach, metrics[M_SATURATED] + 1.0, metrics[M_SATURATED])
     metrics[M_RESIDUAL] = max(metrics[M_RESIDUAL], residual)
     metrics[M_CLEARANCE] = min(metrics[M_CLEARANCE], clearance)
     metrics[M_TILT] = min(metrics[M_TILT], tilt_cosine)  # cos(tilt) = c_phi c_theta, the angle taken at the end
@@ -269,6 +271,21 @@ def terminate(state, distance, clearance, step, max_steps, goal_tolerance):
     elif step >= max_steps:
         code = TIMED_OUT
     return code
+
+
+@inline_jit
+def still_running(state, distance, clearance, step, max_steps, goal_tolerance):
+    """Whether :func:`terminate` would surely return RUNNING: no value near any termination (lanes too).
+
+    The same tests as :func:`terminate`'s, each the other way round, combined with ``&``,
+    so that for flights in lanes (:mod:`quadawc._lanes`) one check covers every lane; where
+    it is false, :func:`terminate` decides. Returns a bool, or whether every lane runs.
+    """
+    running = math.isfinite(distance) & (clearance > 0.0) & (distance > goal_tolerance)
+    running = running & (abs(state[6]) < 0.5 * math.pi) & (abs(state[7]) < 0.5 * math.pi)
+    for i in range(STATE_SIZE):
+        running = running & math.isfinite(state[i])
+    return all_lanes(running) and step < max_steps
 
 
 @jit

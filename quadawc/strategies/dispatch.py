@@ -42,7 +42,7 @@ from quadawc.strategies.betaflight import BETAFLIGHT_WORK_SIZE, betaflight_alloc
 from quadawc.strategies.px4 import PX4_WORK_SIZE, px4_allocate
 
 __all__ = ["allocate", "family", "PaperFamily", "FlightStackFamily", "WORK_SIZE", "observe", "reachable", "command",
-           "after_step"]
+           "after_step", "commands_nominal", "has_own_state"]
 
 #: Size of the float scratch space :func:`allocate` needs (the flight-stack allocators' arrays):
 #: two wrenches, two rows of per-rotor values, and the allocator's own.
@@ -223,6 +223,18 @@ def reachable(strategy, motor_speeds, vehicle, step):
 
 
 @inline_jit
+def commands_nominal(strategy, saturation):
+    """Whether :func:`command` commands the nominal wrench as it is: without saturation (Case 1), or clipping."""
+    return not saturation or strategy.code == CLIP
+
+
+@inline_jit
+def has_own_state(strategy):
+    """Whether the strategy has a state of its own that :func:`after_step` advances (the dynamic AWC's x_aw)."""
+    return strategy.code == DYNAMIC
+
+
+@inline_jit
 def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lower, upper, x_aw, tilt, work, region,
             previous):
     """The strategy's command for the nominal wrench: (the AWC loop's residual, AWC terms, squared speeds, region).
@@ -237,7 +249,7 @@ def command(strategy, saturation, nominal, nominal_squared, vehicle, gains, lowe
     commanded as it is; plain clipping commands it too (the propellers clip it). See
     :func:`allocate` for the others.
     """
-    if not saturation or strategy.code == CLIP:
+    if commands_nominal(strategy, saturation):
         return 0.0, (0.0, 0.0, 0.0, 0.0), nominal_squared, region
     # The static AWC's reading; a rate-aware AWC derives its box from the reachable speeds.
     rate_aware = strategy.code == PAPER_STATIC and strategy.variant == 1
@@ -254,7 +266,7 @@ def after_step(strategy, x_aw, squared_cmd, squared, commanded, vehicle, gains, 
     ``x_aw`` is x_aw now; the vectors are this step's commanded and delivered squared
     speeds and commanded wrench, 4-tuples (:func:`quadawc.strategies.dynamic.lost_wrench`).
     """
-    if strategy.code == DYNAMIC:
+    if has_own_state(strategy):
         lost = dynamic.lost_wrench(squared_cmd, squared, commanded, vehicle, gains.awc_box_lower, gains.awc_box_upper,
                                    gains.awc_deadzone == BOX_DEADZONE)
         return dynamic.update(x_aw, lost, gains.dynamic_rates, vehicle, tilt, step)

@@ -1,0 +1,311 @@
+"""Flights in SIMD lanes: :data:`~quadawc._lanes.WIDTH` flights flown in lockstep, in the registers' lanes.
+
+:func:`fly_lanes` is the loop of :func:`quadawc.sim.kernel.fly_steps` over a *group* of
+flights that share their vehicle, gains, guidance, sensor, run settings (but the seed) and
+strategy; their start, destination, world, wind and sensor seed are their own. It runs the
+same stage functions (:mod:`quadawc.sim.stages`, :mod:`quadawc.control`,
+:mod:`quadawc.model`), compiled for lanes (:mod:`quadawc._lanes`): every float of the
+workspace holds four flights' values, so one vector instruction does the arithmetic of
+four. What branches on a flight's data runs lane by lane with the scalar functions, each
+lane exactly as alone:
+
+* the clearance to the world, the scan and the points' registration, the repulsive
+  velocity (the sensor's and the guidance's work, per flight world);
+* the strategy's command where it is not the nominal wrench (the static AWC's loop, the
+  dynamic AWC's state, the flight stacks' allocators);
+* the wind's tabulation, and the termination once any flight meets one.
+
+So a flight in lanes equals the same flight alone bit for bit (the tests fly both). A
+flight that ends leaves its lane: its results are taken at its last step, as the single
+kernel takes them, and the lane's later values are never read again. The group flies until
+its last flight ends.
+
+Lanes fly the paper's controller on the quad-X with all rotors, without motor dynamics
+and with summary logging; :func:`lane_key` says whether a scenario can
+(:func:`quadawc.sim.runner.simulate_batch` flies the others alone).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quadawc._jit import jit
+from quadawc._lanes import WIDTH, from_scalars, keep_alive, lane, view, with_lane
+from quadawc.control.guidance import filter_step, repulsive_velocity
+from quadawc.model.saturation import hover_squared_speed, rotor_tuple, squared_speeds_from_wrench
+from quadawc.model.sensor import SCAN_WORK_ROWS, scan
+from quadawc.model.wind import tabulate_wind
+from quadawc.sim.controllers import replace_nominal, saturation_feedback
+from quadawc.sim.kernel import WIND_BLOCK, finish_metrics, start_metrics
+from quadawc.sim.layout import N_METRICS, RUNNING
+from quadawc.sim.stages import (actuate, advance, clearance, deliver, guide, measure, nominal_wrench, pose, reference,
+                                sense, still_running, terminate)
+from quadawc.strategies.dispatch import WORK_SIZE, after_step, command, commands_nominal, has_own_state, observe, \
+    reachable
+
+__all__ = ["fly_lanes", "WIDTH"]
+
+
+@jit
+def _lane_tuple(values, index):
+    """Lane ``index`` of a 4-tuple of lanes, as a 4-tuple of floats."""
+    return lane(values[0], index), lane(values[1], index), lane(values[2], index), lane(values[3], index)
+
+
+@jit
+def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds, wind_tables, wind_series, settings,
+              seeds, strategy, results):
+    """Fly :data:`~quadawc._lanes.WIDTH` flights in lockstep to their terminations (see the module's docstring).
+
+    Parameters
+    ----------
+    initial : ndarray, shape (12, WIDTH)
+        The flights' initial states, one lane each.
+    destination : ndarray, shape (3, WIDTH)
+        In I (m).
+    vehicle, gains, guidance, directions, settings, strategy
+        As :func:`quadawc.sim.kernel.run_kernel` takes them, the same for every flight
+        (``settings.seed`` is not read: ``seeds`` are).
+    worlds, wind_tables, wind_series : tuples of WIDTH arrays
+        Each flight's own, as :func:`~quadawc.sim.kernel.run_kernel` takes them.
+    seeds : ndarray of int64, shape (WIDTH,)
+        The sensors' noise seeds.
+    results : ndarray, shape (WIDTH, N_METRICS)
+        Receives each flight's summary metrics (:data:`quadawc.sim.layout.METRICS`).
+    """
+    h = settings.control_step
+    substep = h / settings.substeps
+    n_rays = directions.shape[1]
+    # The workspace of quadawc.sim.kernel.Workspace, each float a lane array; what runs lane by lane has its own.
+    state_a = initial.copy()
+    position_a = initial[0:3].copy()
+    rotation_a = np.empty((3, 3, WIDTH))
+    q_matrix_a = np.empty((3, 3, WIDTH))
+    velocities_a = np.zeros((3, 3, WIDTH))
+    filter_state_a = np.zeros((3, 4, WIDTH))
+    filter_scratch_a = np.empty((4, WIDTH))
+    desired_a = np.empty((4, 3, WIDTH))
+    derivative_memory_a = np.empty((2, 3, WIDTH))
+    torques_a = np.empty((2, 3, WIDTH))
+    nominal_a = np.empty((4, WIDTH))
+    parts_a = np.empty((8, WIDTH))
+    wrenches_a = np.zeros((3, 4, WIDTH))
+    squared_a = np.zeros((3, 4, WIDTH))
+    motor_speeds_a = np.full((4, WIDTH), math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed)))
+    target_speeds_a = np.empty((4, WIDTH))
+    wind_block_a = np.empty((WIND_BLOCK * settings.substeps, 3, WIDTH))
+    metrics_a = np.empty((N_METRICS, WIDTH))
+    controller_memory = np.zeros(1)
+    controller_flags = np.zeros(1, dtype=np.int64)
+    # Lane by lane: the sensed points, the scan's generator, the strategies' scratch and state.
+    points = np.empty((WIDTH, n_rays, 3))
+    scan_body = np.empty((n_rays, 3))
+    scan_work = np.empty((SCAN_WORK_ROWS, n_rays))
+    rng = np.empty((WIDTH, 1), dtype=np.int64)
+    work = np.empty((WIDTH, WORK_SIZE))
+    wind_scratch = np.empty((WIND_BLOCK * settings.substeps, 3))
+    position_one = np.empty(3)
+    rotation_one = np.empty((3, 3))
+    repulsive_one = np.empty(3)
+    metrics_one = np.empty(N_METRICS)
+    n_points = np.zeros(WIDTH, dtype=np.int64)
+    regions = np.zeros((WIDTH, 4), dtype=np.int64)
+    x_aw_a = np.zeros((4, WIDTH))
+    residual_a = np.zeros(WIDTH)
+    termination = np.full(WIDTH, RUNNING, dtype=np.int64)
+    for i in range(WIDTH):
+        rng[i, 0] = seeds[i] % 2147483646 + 1
+        one = metrics_one
+        start_metrics(one)
+        for m in range(N_METRICS):
+            metrics_a[m, i] = one[m]
+    state, position, rotation, q_matrix = view(state_a), view(position_a), view(rotation_a), view(q_matrix_a)
+    velocities, filter_state, filter_scratch = view(velocities_a), view(filter_state_a), view(filter_scratch_a)
+    desired, derivative_memory, torques = view(desired_a), view(derivative_memory_a), view(torques_a)
+    nominal, parts, wrenches, squared = view(nominal_a), view(parts_a), view(wrenches_a), view(squared_a)
+    motor_speeds, target_speeds, wind_block, metrics = (view(motor_speeds_a), view(target_speeds_a),
+                                                        view(wind_block_a), view(metrics_a))
+    x_aw_v, goal = view(x_aw_a), view(destination)
+    repulsive, attractive, commanded_velocity = velocities[0], velocities[1], velocities[2]
+    gamma_d, gamma_d_dot, omega_d, omega_d_dot = desired[0], desired[1], desired[2], desired[3]
+    gamma_memory, omega_memory = derivative_memory[0], derivative_memory[1]
+    tau_beta, tau_c = torques[0], torques[1]
+    commanded, delivered, awc = wrenches[0], wrenches[1], wrenches[2]
+    nominal_squared, squared_cmd, squared_now = squared[0], squared[1], squared[2]
+    controller = settings.controller
+    path_length = from_scalars(0.0, 0.0, 0.0, 0.0)
+    gap = path_length
+    running = WIDTH
+    step = 0
+    while running > 0:
+        time = step * h
+        for i in range(WIDTH):  # the clearance to each flight's own world
+            if termination[i] == RUNNING:
+                gap = with_lane(gap, i, clearance((state_a[0, i], state_a[1, i], state_a[2, i]), worlds[i],
+                                                  settings.ground_z, vehicle.radius))
+        trig = pose(state, rotation, q_matrix)
+        tilt = trig[1] * trig[3]  # c_phi c_theta
+        if step % settings.sensor_every == 0 or step % settings.guidance_every == 0:
+            for i in range(WIDTH):
+                if termination[i] != RUNNING:
+                    continue
+                for r in range(3):
+                    position_one[r] = position_a[r, i]
+                    for c in range(3):
+                        rotation_one[r, c] = rotation_a[r, c, i]
+                if step % settings.sensor_every == 0:
+                    n_points[i] = scan(position_one, rotation_one, directions, settings.rays_per_azimuth,
+                                       settings.sensor_range, settings.noise_std, worlds[i], rng[i], scan_work,
+                                       scan_body)
+                    sense(n_points[i], scan_body, position_one, rotation_one, points[i])
+                if step % settings.guidance_every == 0:
+                    repulsive_velocity(points[i], n_points[i], position_one, rotation_one, guidance,
+                                       repulsive_one)  # eq. (55)
+                    for r in range(3):
+                        velocities_a[0, r, i] = repulsive_one[r]
+            if step % settings.guidance_every == 0:
+                guide(repulsive, position, goal, guidance, attractive, commanded_velocity)
+        x_aw = (x_aw_v[0], x_aw_v[1], x_aw_v[2], x_aw_v[3])
+        seen_w, seen_rates = observe(strategy, state, x_aw)
+        reference(step == 0, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
+                  gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
+        nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
+                       nominal, parts)
+        replace_nominal(controller, step == 0, state, seen_w, seen_rates, filter_state, h, gamma_d, gamma_d_dot,
+                        omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, controller_memory, controller_flags)
+        squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
+        nominal_t = (nominal[0], nominal[1], nominal[2], nominal[3])
+        if commands_nominal(strategy, settings.saturation):  # every lane commands its nominal wrench
+            residual = from_scalars(0.0, 0.0, 0.0, 0.0)
+            change = (residual, residual, residual, residual)
+            wanted = rotor_tuple(nominal_squared, vehicle)
+        else:  # lane by lane, the strategy's command as alone
+            nominal_squared_t = rotor_tuple(nominal_squared, vehicle)
+            awc_t = (awc[0], awc[1], awc[2], awc[3])
+            for i in range(WIDTH):
+                if termination[i] != RUNNING:
+                    continue
+                lower, upper = reachable(strategy, _lane_tuple(rotor_tuple(motor_speeds, vehicle), i), vehicle, h)
+                region = (regions[i, 0], regions[i, 1], regions[i, 2], regions[i, 3])
+                res, chg, want, region = command(
+                    strategy, settings.saturation, _lane_tuple(nominal_t, i), _lane_tuple(nominal_squared_t, i),
+                    vehicle, gains, lower, upper, _lane_tuple(x_aw, i), lane(tilt, i), work[i], region,
+                    _lane_tuple(awc_t, i))
+                residual_a[i] = res
+                for r in range(4):
+                    regions[i, r] = region[r]
+                    wrenches_a[2, r, i] = chg[r]  # the AWC terms, read back as lanes below
+                    squared_a[1, r, i] = want[r]
+            residual = from_scalars(residual_a[0], residual_a[1], residual_a[2], residual_a[3])
+            change = (awc[0], awc[1], awc[2], awc[3])
+            wanted = rotor_tuple(squared_cmd, vehicle)
+        actuate(settings.saturation, nominal, change, wanted, vehicle, awc, squared_cmd, commanded, squared_now)
+        deliver(settings.saturation, nominal, squared_now, vehicle, delivered)
+        saturation_feedback(controller, settings.saturation, nominal, delivered, controller_flags)
+        block_row = (step % WIND_BLOCK) * settings.substeps  # the wind, tabulated a block of steps at a time
+        if block_row == 0:
+            for i in range(WIDTH):
+                if termination[i] != RUNNING:
+                    continue
+                tabulate_wind(step, h, settings.substeps, wind_tables[i], wind_series[i], wind_scratch)
+                for r in range(wind_scratch.shape[0]):
+                    for c in range(3):
+                        wind_block_a[r, c, i] = wind_scratch[r, c]
+        distance = math.sqrt((state[0] - goal[0]) ** 2 + (state[1] - goal[1]) ** 2 + (state[2] - goal[2]) ** 2)
+        measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle, residual, gap,
+                rotation[2, 2])
+        if not still_running(state, distance, gap, step, settings.max_steps, settings.goal_tolerance):
+            for i in range(WIDTH):  # some flight meets a termination: each decided as alone
+                if termination[i] != RUNNING:
+                    continue
+                code = terminate((state_a[0, i], state_a[1, i], state_a[2, i], state_a[3, i], state_a[4, i],
+                                  state_a[5, i], state_a[6, i], state_a[7, i], state_a[8, i], state_a[9, i],
+                                  state_a[10, i], state_a[11, i]), lane(distance, i), lane(gap, i), step,
+                                 settings.max_steps, settings.goal_tolerance)
+                if code == RUNNING:
+                    continue
+                termination[i] = code
+                running -= 1
+                one = metrics_one
+                for m in range(N_METRICS):
+                    one[m] = metrics_a[m, i]
+                finish_metrics(one, code, time, lane(path_length, i), lane(distance, i), 0, h)
+                for m in range(N_METRICS):
+                    results[i, m] = one[m]
+            if running == 0:
+                break
+        filter_step(filter_state, commanded_velocity, guidance, filter_scratch)
+        if has_own_state(strategy):
+            squared_cmd_t, squared_now_t = rotor_tuple(squared_cmd, vehicle), rotor_tuple(squared_now, vehicle)
+            commanded_t = (commanded[0], commanded[1], commanded[2], commanded[3])
+            for i in range(WIDTH):
+                if termination[i] != RUNNING:
+                    continue
+                new = after_step(strategy, _lane_tuple(x_aw, i), _lane_tuple(squared_cmd_t, i),
+                                 _lane_tuple(squared_now_t, i), _lane_tuple(commanded_t, i), vehicle, gains,
+                                 lane(tilt, i), h)
+                for r in range(4):
+                    x_aw_a[r, i] = new[r]
+        path_length = path_length + advance(state, trig, False, motor_speeds, target_speeds, squared_now, delivered,
+                                            wind_block, block_row, vehicle, settings.substeps, substep)
+        for i in range(3):
+            position[i] = state[i]
+        step += 1
+    keep_alive((state_a, position_a, rotation_a, q_matrix_a, velocities_a, filter_state_a, filter_scratch_a, desired_a,
+                derivative_memory_a, torques_a, nominal_a, parts_a, wrenches_a, squared_a, motor_speeds_a,
+                target_speeds_a, wind_block_a, metrics_a, x_aw_a))  # the arrays behind the views
+    return step
+
+
+
+def _frozen(value):
+    """``value`` as a hashable key: arrays by dtype, shape and bytes, tuples element by element."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.str, value.shape, value.tobytes()
+    if isinstance(value, tuple):
+        return type(value).__name__, tuple(_frozen(v) for v in value)
+    return value
+
+
+def lane_key(scenario, packed, logging: bool):
+    """What flights must share to fly in one group of lanes, or None if ``scenario`` cannot fly in lanes.
+
+    ``packed`` is :func:`quadawc.sim.pack.pack`'s for the scenario. Flights with equal keys
+    share their vehicle, gains, guidance, sensor directions, settings but the seed, and
+    strategy (:func:`fly_lanes`). Lanes fly the paper's controller on the quad-X with all
+    its rotors, without motor dynamics, with summary logging, compiled (not with
+    ``NUMBA_DISABLE_JIT``).
+    """
+    import numba
+
+    from quadawc.sim.controllers import PaperController
+    from quadawc.sim.pack import flies_quad_x
+
+    vehicle, settings = packed[2], packed[9]
+    if (numba.config.DISABLE_JIT or logging or not flies_quad_x(scenario)
+            or not isinstance(settings.controller, PaperController)
+            or (settings.saturation and (vehicle.motor_time_constant > 0.0
+                                         or math.isfinite(vehicle.max_propeller_acceleration)))):
+        return None
+    return _frozen((packed[2], packed[3], packed[4], packed[5], settings._replace(seed=0), packed[10]))
+
+
+def fly_group(packed: list) -> np.ndarray:
+    """Fly up to :data:`WIDTH` packed flights of one :func:`lane_key` in lanes; their metrics, shape (n, N_METRICS).
+
+    A group of fewer flights fills its other lanes with copies of its last, whose results are dropped.
+    """
+    n = len(packed)
+    if not 1 <= n <= WIDTH:
+        raise ValueError(f"fly_group: expected 1 to {WIDTH} flights, got {n}")
+    lanes = list(packed) + [packed[-1]] * (WIDTH - n)
+    first = lanes[0]
+    initial = np.ascontiguousarray(np.stack([p[0] for p in lanes], axis=1), dtype=float)
+    destination = np.ascontiguousarray(np.stack([p[1] for p in lanes], axis=1), dtype=float)
+    seeds = np.array([p[9].seed for p in lanes], dtype=np.int64)
+    results = np.empty((WIDTH, N_METRICS))
+    fly_lanes(initial, destination, first[2], first[3], first[4], first[5], tuple(p[6] for p in lanes),
+              tuple(p[7] for p in lanes), tuple(p[8] for p in lanes), first[9], seeds, first[10], results)
+    return results[:n]
