@@ -10,13 +10,14 @@ as pure Python (the tests run both and compare them).
 so that a diverging flight ends with the termination ``diverged`` rather than an
 exception from inside the kernel.
 
-``fastmath={"contract"}`` lets the compiler fuse a multiply and an add into one FMA
-instruction (one rounding instead of two). No other fast-math flag is set: NaN and
-infinity keep their meaning (divergence is detected by them), and the order of operations
-is the source's; with "arcp", "nsz" or "reassoc" the two strategy families' kernels would
-round the same unsaturated flight differently, and every strategy would no longer
-reproduce it bit for bit, as tests/test_strategies.py requires. Results differ from the
-pure-Python execution, and between compiled callers of the same function, by rounding only.
+No fast-math flag is set, not even "contract" (fusing a multiply and an add into one
+FMA): LLVM decides contraction per final function, after inlining, so the same source
+rounded differently in different callers, in each copy of an unrolled loop, and in the
+SIMD lanes of :mod:`quadawc.sim.lanes` against the flight alone. Without it every
+operation rounds as written, in the source's order; NaN and infinity keep their meaning
+(divergence is detected by them). So a flight gives the same bits in every compiled
+caller: alone, in a batch, in pieces, in lanes. It differs from the pure-Python
+execution by rounding only (libm, NumPy's reductions).
 
 Compiling the kernel, Numba spends much of its time copying the IR of the functions it
 inlines (``inline_jit``): it deep-copies each block of a callee on its own, and with each
@@ -83,9 +84,9 @@ def inline_jit(function):
     an array that crosses a compiled call is reference counted at each call. Numba types
     and lowers such a function anew at each call site, which is most of the kernel's
     compile time. A pure function of scalars and tuples compiled with :func:`jit` instead
-    is still inlined, by LLVM once the kernel is linked, but into other machine code: its
-    rounding can change (FMA contraction and common products are decided per function)
-    and so can the speed (benchmarks/README.md).
+    is still inlined, by LLVM once the kernel is linked, into other machine code: the
+    same rounding (no FMA contraction, :mod:`quadawc._jit`), but not always the same speed
+    (benchmarks/README.md).
     """
     return numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(function)
 
@@ -101,9 +102,8 @@ def by_vehicle(quad, rotors, *, inline: bool = True):
     and an inlined body stays inlined; with the JIT off, the argument's class picks it at
     run time. ``inline=False`` compiles the chosen inlined body as a function of its own,
     which LLVM inlines: Numba's typed inlining of an overload costs compile time at every
-    call site. Only where the quad-X's body takes scalars and tuples and has no multiply-add:
-    an array argument would be reference counted at each call, and FMA contraction is
-    decided per function (the other layouts' bodies are not held to the quad-X's rounding).
+    call site. Only where the body takes scalars and tuples: an array argument would be
+    reference counted at each call.
     """
     import inspect
 

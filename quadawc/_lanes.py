@@ -2,9 +2,8 @@
 
 A :data:`lanes` value is an LLVM ``<4 x double>``: ``+``, ``-``, ``*``, ``/``, unary ``-``,
 ``abs``, ``math.sqrt``, ``min`` and ``max`` with lanes or numbers compile to one vector
-instruction each, with the same IEEE rounding lane by lane as the scalar instruction (and
-the same ``contract`` flag as :func:`quadawc._jit.jit`, so that LLVM fuses the same
-multiply-adds). The stage functions of the closed loop are written once, for numbers; given
+instruction each, with the same IEEE rounding lane by lane as the scalar instruction (no
+fast-math flag, as :func:`quadawc._jit.jit`: no FMA contraction). The stage functions of the closed loop are written once, for numbers; given
 lanes and :class:`LaneView` arrays instead of numbers and arrays, Numba compiles the same
 code for four flights at a time. That is why flights flown in lanes equal flights flown
 alone, bit for bit.
@@ -41,7 +40,7 @@ __all__ = ["WIDTH", "lanes", "lane_mask", "LaneView", "splat", "lane", "with_lan
 #: Flights per vector: four float64 fill a 256-bit AVX2 register.
 WIDTH = 4
 
-_FLAGS = ()  # no fast-math flag, as quadawc._jit.jit: no FMA contraction
+_FLAGS = ()  # no fast-math flag, as quadawc._jit.jit
 _VECTOR = ir.VectorType(ir.DoubleType(), WIDTH)
 _MASK = ir.VectorType(ir.IntType(1), WIDTH)
 _I32 = ir.IntType(32)
