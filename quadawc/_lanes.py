@@ -34,7 +34,7 @@ from numba.core.typing.templates import AbstractTemplate, infer_global, signatur
 from numba.extending import (intrinsic, lower_builtin, lower_cast, models, overload, overload_attribute,
                              register_model)
 
-__all__ = ["WIDTH", "lanes", "lane_mask", "LaneView", "splat", "lane", "with_lane", "where", "any_lane",
+__all__ = ["WIDTH", "lanes", "lane_mask", "LaneView", "floor", "splat", "lane", "with_lane", "where", "any_lane",
            "all_lanes", "view", "load", "store", "from_scalars", "keep_alive"]
 
 #: Flights per vector: four float64 fill a 256-bit AVX2 register.
@@ -256,8 +256,8 @@ def _vector_intrinsic(name):
     return lower
 
 
-lower_builtin(abs, Lanes)(_vector_intrinsic("llvm.fabs.v4f64"))
-lower_builtin(math.sqrt, Lanes)(_vector_intrinsic("llvm.sqrt.v4f64"))
+lower_builtin(abs, Lanes)(_vector_intrinsic(f"llvm.fabs.v{WIDTH}f64"))
+lower_builtin(math.sqrt, Lanes)(_vector_intrinsic(f"llvm.sqrt.v{WIDTH}f64"))
 
 
 def _lane_by_lane(function, n_args, result=types.float64):
@@ -337,6 +337,27 @@ _min_max(min, "<")
 _min_max(max, ">")
 
 
+def floor(x):
+    """The largest integer not above ``x``, as a float (``np.floor``); lane by lane for lanes."""
+    return float(math.floor(x)) if math.isfinite(x) else x
+
+
+@overload(floor, jit_options={"error_model": "numpy"}, inline="always")
+def _floor(x):
+    if isinstance(x, Lanes):
+        return lambda x: _floor_lanes(x)
+    if isinstance(x, (types.Float, types.Integer)):
+        return lambda x: np.floor(x)
+    return None
+
+
+@intrinsic
+def _floor_lanes(typingctx, x):
+    def codegen(context, builder, sig, args):
+        return _vector_intrinsic(f"llvm.floor.v{WIDTH}f64")(context, builder, sig, args)
+    return signature(lanes, x), codegen
+
+
 @intrinsic
 def splat(typingctx, value):
     """Lanes that all hold ``value``."""
@@ -399,7 +420,9 @@ def _where(condition, if_true, if_false):
     if isinstance(condition, types.Boolean):
         if isinstance(if_true, Lanes) or isinstance(if_false, Lanes):
             return lambda condition, if_true, if_false: _select(condition, if_true, if_false)
-        return lambda condition, if_true, if_false: if_true if condition else if_false
+        # A select, not a branch: both values are computed anyway, and Numba's inlining of a
+        # conditional expression breaks its SSA pass (NumbaIRAssumptionWarning).
+        return lambda condition, if_true, if_false: _select_scalar(condition, if_true, if_false)
     if isinstance(condition, LaneMask):
         return lambda condition, if_true, if_false: _select(condition, if_true, if_false)
     return None
@@ -414,6 +437,18 @@ def _select(typingctx, condition, if_true, if_false):
         return builder.select(mask, _as_vector(context, builder, sig.args[1], args[1]),
                               _as_vector(context, builder, sig.args[2], args[2]))
     return signature(lanes, condition, if_true, if_false), codegen
+
+
+@intrinsic
+def _select_scalar(typingctx, condition, if_true, if_false):
+    result = typingctx.unify_types(if_true, if_false)
+    if result is None or not isinstance(result, (types.Number, types.Boolean)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.select(args[0], context.cast(builder, args[1], sig.args[1], result),
+                              context.cast(builder, args[2], sig.args[2], result))
+    return signature(result, condition, if_true, if_false), codegen
 
 
 def _reduce(name, combine):

@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from quadawc._jit import inline_jit, jit
+from quadawc.model.trig import arctan, sin_cos
 
 __all__ = [
     "ControlParams",
@@ -83,7 +84,8 @@ def filtered_derivative(signal, memory, gain, step, out):
 @jit
 def desired_attitude(acceleration_x, acceleration_y, vertical_term, psi, out):
     """Desired roll and pitch, eq. (49), with psi_d = 0; see :func:`desired_attitude_trig`."""
-    return desired_attitude_trig(acceleration_x, acceleration_y, vertical_term, math.sin(psi), math.cos(psi), out)
+    sp, cp = sin_cos(psi)
+    return desired_attitude_trig(acceleration_x, acceleration_y, vertical_term, sp, cp, out)
 
 
 @inline_jit
@@ -110,10 +112,10 @@ def desired_attitude_trig(acceleration_x, acceleration_y, vertical_term, sp, cp,
     """
     denominator = min(vertical_term, -1e-3)
     tan_theta_d = (acceleration_x * cp + acceleration_y * sp) / denominator
-    theta_d = math.atan(tan_theta_d)
+    theta_d = arctan(tan_theta_d)  # quadawc.model.trig: the same bits in SIMD lanes
     # cos(theta_d) = 1 / sqrt(1 + tan^2 theta_d), theta_d in (-pi/2, pi/2): no call of cos.
-    phi_d = math.atan((acceleration_x * sp - acceleration_y * cp) / math.sqrt(1.0 + tan_theta_d * tan_theta_d)
-                      / denominator)
+    phi_d = arctan((acceleration_x * sp - acceleration_y * cp) / math.sqrt(1.0 + tan_theta_d * tan_theta_d)
+                   / denominator)
     out[0] = phi_d
     out[1] = theta_d
     out[2] = 0.0

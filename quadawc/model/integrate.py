@@ -14,6 +14,7 @@ import numpy as np
 from quadawc._jit import by_lanes, inline_jit
 from quadawc._lanes import WIDTH, all_lanes, lane, where, with_lane
 from quadawc.model.dynamics import STATE_SIZE, state_derivative
+from quadawc.model.trig import sin_cos
 
 __all__ = ["RK4_A", "RK4_B", "RK4_C", "RK4_ORDER", "rk4_step", "rk4_tuple", "rk4_tuple_trig", "shifted_sin_cos"]
 
@@ -111,8 +112,10 @@ def rk4_tuple(state, wrench, force, vehicle, step):
     calls of ``sin``/``cos`` become 6). No loop: the compiler prunes the reference counting of
     its array arguments, which a loop would keep at every step.
     """
-    return rk4_tuple_trig(state, math.sin(state[6]), math.cos(state[6]), math.sin(state[7]), math.cos(state[7]),
-                          math.sin(state[8]), math.cos(state[8]), wrench, force, vehicle, step)
+    sf, cf = sin_cos(state[6])
+    st, ct = sin_cos(state[7])
+    sp, cp = sin_cos(state[8])
+    return rk4_tuple_trig(state, sf, cf, st, ct, sp, cp, wrench, force, vehicle, step)
 
 
 @inline_jit

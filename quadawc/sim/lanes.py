@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from quadawc._jit import jit
-from quadawc._lanes import WIDTH, from_scalars, keep_alive, lane, view, with_lane
+from quadawc._lanes import WIDTH, keep_alive, lane, splat, view, with_lane
 from quadawc.control.guidance import filter_step, repulsive_velocity
 from quadawc.model.saturation import hover_squared_speed, rotor_tuple, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
@@ -113,7 +113,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     n_points = np.zeros(WIDTH, dtype=np.int64)
     regions = np.zeros((WIDTH, 4), dtype=np.int64)
     x_aw_a = np.zeros((4, WIDTH))
-    residual_a = np.zeros(WIDTH)
+    residual_a = np.zeros((1, WIDTH))
     termination = np.full(WIDTH, RUNNING, dtype=np.int64)
     for i in range(WIDTH):
         rng[i, 0] = seeds[i] % 2147483646 + 1
@@ -135,7 +135,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     commanded, delivered, awc = wrenches[0], wrenches[1], wrenches[2]
     nominal_squared, squared_cmd, squared_now = squared[0], squared[1], squared[2]
     controller = settings.controller
-    path_length = from_scalars(0.0, 0.0, 0.0, 0.0)
+    path_length = splat(0.0)
     gap = path_length
     running = WIDTH
     step = 0
@@ -178,7 +178,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
         nominal_t = (nominal[0], nominal[1], nominal[2], nominal[3])
         if commands_nominal(strategy, settings.saturation):  # every lane commands its nominal wrench
-            residual = from_scalars(0.0, 0.0, 0.0, 0.0)
+            residual = splat(0.0)
             change = (residual, residual, residual, residual)
             wanted = rotor_tuple(nominal_squared, vehicle)
         else:  # lane by lane, the strategy's command as alone
@@ -193,12 +193,12 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                     strategy, settings.saturation, _lane_tuple(nominal_t, i), _lane_tuple(nominal_squared_t, i),
                     vehicle, gains, lower, upper, _lane_tuple(x_aw, i), lane(tilt, i), work[i], region,
                     _lane_tuple(awc_t, i))
-                residual_a[i] = res
+                residual_a[0, i] = res
                 for r in range(4):
                     regions[i, r] = region[r]
                     wrenches_a[2, r, i] = chg[r]  # the AWC terms, read back as lanes below
                     squared_a[1, r, i] = want[r]
-            residual = from_scalars(residual_a[0], residual_a[1], residual_a[2], residual_a[3])
+            residual = view(residual_a)[0]
             change = (awc[0], awc[1], awc[2], awc[3])
             wanted = rotor_tuple(squared_cmd, vehicle)
         actuate(settings.saturation, nominal, change, wanted, vehicle, awc, squared_cmd, commanded, squared_now)

@@ -46,6 +46,7 @@ from quadawc.model.actuators import motor_step
 from quadawc.model.dynamics import STATE_SIZE, euler_rate_matrix_trig, rotation_matrix_trig
 from quadawc.model.integrate import rk4_tuple_trig
 from quadawc.model.saturation import rotor_limit, rotor_slots, saturate, wrench_from_squared_speeds
+from quadawc.model.trig import sin_cos
 from quadawc.model.world import world_clearance
 from quadawc.sim.layout import (C_AWC, C_CLEARANCE, C_CMD, C_DELIVERED, C_DISTANCE, C_DZ, C_GAMMA_D, C_GUIDANCE,
                                 C_MORE_SPEED, C_MORE_SPEED_CMD, C_NOMINAL, C_OMEGA_D, C_POINTS, C_RESIDUAL, C_SPEED,
@@ -73,9 +74,9 @@ def clearance(state, world, ground_z, radius):
 @inline_jit
 def pose(state, rotation, q_matrix):
     """R of eq. (3) and Q of eq. (9) at the state's attitude; returns its (sin, cos) of phi, theta, psi."""
-    sf, cf = math.sin(state[6]), math.cos(state[6])
-    st, ct = math.sin(state[7]), math.cos(state[7])
-    sp, cp = math.sin(state[8]), math.cos(state[8])
+    sf, cf = sin_cos(state[6])  # quadawc.model.trig: the same bits in SIMD lanes
+    st, ct = sin_cos(state[7])
+    sp, cp = sin_cos(state[8])
     rotation_matrix_trig(sf, cf, st, ct, sp, cp, rotation)
     euler_rate_matrix_trig(sf, cf, st, ct, q_matrix)
     return sf, cf, st, ct, sp, cp
@@ -353,9 +354,9 @@ def advance(state, trig, motors, motor_speeds, target_speeds, squared, delivered
                 squared[i] = motor_speeds[i] * motor_speeds[i]
             wrench_from_squared_speeds(squared, vehicle, delivered)
         if sub > 0:  # the first substep's attitude trig is the step's, known
-            sf, cf = math.sin(state[6]), math.cos(state[6])
-            st, ct = math.sin(state[7]), math.cos(state[7])
-            sp, cp = math.sin(state[8]), math.cos(state[8])
+            sf, cf = sin_cos(state[6])
+            st, ct = sin_cos(state[7])
+            sp, cp = sin_cos(state[8])
         wind = (wind_block[block_row + sub, 0], wind_block[block_row + sub, 1], wind_block[block_row + sub, 2])
         new_state = rk4_tuple_trig(state, sf, cf, st, ct, sp, cp, delivered, wind, vehicle, substep)
         for i in range(STATE_SIZE):
