@@ -10,7 +10,9 @@ if needed, and is not timed), and the wall time covers everything a user waits f
 Python's start and imports, expanding and checking the campaign, the flights, and
 writing the Parquet parts; for Dask also starting the LocalCluster (2 single-threaded
 worker processes on 127.0.0.1) and its workers loading the compiled kernel. The target
-(issue 6): under 2 minutes locally, and the Dask path less than 20 % slower.
+(issue 6): under 2 minutes locally, and the Dask path less than 20 % slower. The local
+executor flies once more with every flight alone (``simulate_batch(lanes=False)``), to
+measure what the SIMD lanes (:mod:`quadawc.sim.lanes`) buy.
 """
 
 from __future__ import annotations
@@ -51,6 +53,10 @@ t0 = time.perf_counter()
 if __name__ == "__main__":
     from quadawc.campaign import read_results, run_sweep
     spec, out, executor, batch = ARGUMENTS
+    if executor == "local-alone":  # every flight alone: simulate_batch(lanes=False), the same executor
+        import quadawc.sim.runner
+        quadawc.sim.runner.simulate_batch.__kwdefaults__["lanes"] = False
+        executor = "local"
     summary = run_sweep(spec, out, executor=executor, dask_address="local" if executor == "dask" else None,
                         batch_size=batch, progress=False)
     wall = time.perf_counter() - t0
@@ -81,9 +87,11 @@ def main() -> None:
         child(warm, os.path.join(folder, "warm"), "local", 64)  # compiles if the cache is cold; not timed
         local = child(spec, os.path.join(folder, "local"), "local", args.batch_size)
         dask = child(spec, os.path.join(folder, "dask"), "dask", args.batch_size)
-        assert local["runs"] == dask["runs"] and local["arrival"] == dask["arrival"]
+        alone = child(spec, os.path.join(folder, "alone"), "local-alone", args.batch_size)
+        assert local["runs"] == dask["runs"] == alone["runs"] and local["arrival"] == dask["arrival"] == alone["arrival"]
         rows = []
-        for name, result in (("local (simulate_batch, all cores)", local), ("Dask LocalCluster (2 workers)", dask)):
+        for name, result in (("local (simulate_batch, all cores)", local), ("Dask LocalCluster (2 workers)", dask),
+                             ("local, every flight alone (lanes=False)", alone)):
             rows.append([name, result["runs"], f"{result['wall_s']:.1f}", f"{result['sweep_s']:.1f}",
                          f"{result['runs'] / result['wall_s']:.0f}",
                          f"{result['simulated_s'] / result['runs']:.2f}"])
@@ -92,6 +100,7 @@ def main() -> None:
         print(table(["executor", "runs", "wall (s)", "run_sweep (s)", "runs/s", "mean simulated s/run"], rows))
         print(f"\nDask overhead: {dask['wall_s'] / local['wall_s'] - 1:+.1%} "
               f"(wall {dask['wall_s']:.1f} s vs {local['wall_s']:.1f} s)")
+        print(f"SIMD lanes: {alone['wall_s'] / local['wall_s']:.2f}x the local executor with every flight alone")
         print("arrival rate by strategy:", local["arrival"])
     finally:
         shutil.rmtree(folder, ignore_errors=True)
