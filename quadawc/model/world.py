@@ -322,7 +322,5 @@ def world_clearance(x, y, z, world):
     """Smallest signed distance (m) from (x, y, z) in I to any obstacle; ``inf`` for an empty world."""
     best = math.inf
     for row in range(world.shape[0]):
-        d = signed_distance(x, y, z, world, row)
-        if d < best:
-            best = d
+        best = min(best, signed_distance(x, y, z, world, row))  # a select: the same for lanes of points
     return best

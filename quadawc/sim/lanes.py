@@ -9,8 +9,8 @@ workspace holds four flights' values, so one vector instruction does the arithme
 four. What branches on a flight's data runs lane by lane with the scalar functions, each
 lane exactly as alone:
 
-* the clearance to the world, the scan and the points' registration, the repulsive
-  velocity (the sensor's and the guidance's work, per flight world);
+* the scan and the points' registration, the repulsive velocity (the sensor's and the
+  guidance's work), and the clearance to the world where the flights' worlds differ;
 * the strategy's command where it is not the nominal wrench (the static AWC's loop, the
   dynamic AWC's state, the flight stacks' allocators);
 * the wind's tabulation, and the termination once any flight meets one.
@@ -56,7 +56,7 @@ def _lane_tuple(values, index):
 
 @jit
 def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds, wind_tables, wind_series, settings,
-              seeds, strategy, results):
+              seeds, strategy, shared_world, results):
     """Fly :data:`~quadawc._lanes.WIDTH` flights in lockstep to their terminations (see the module's docstring).
 
     Parameters
@@ -72,6 +72,8 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
         Each flight's own, as :func:`~quadawc.sim.kernel.run_kernel` takes them.
     seeds : ndarray of int64, shape (WIDTH,)
         The sensors' noise seeds.
+    shared_world : bool
+        Whether the worlds are one: the clearance is then taken in lanes.
     results : ndarray, shape (WIDTH, N_METRICS)
         Receives each flight's summary metrics (:data:`quadawc.sim.layout.METRICS`).
     """
@@ -141,10 +143,13 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     step = 0
     while running > 0:
         time = step * h
-        for i in range(WIDTH):  # the clearance to each flight's own world
-            if termination[i] == RUNNING:
-                gap = with_lane(gap, i, clearance((state_a[0, i], state_a[1, i], state_a[2, i]), worlds[i],
-                                                  settings.ground_z, vehicle.radius))
+        if shared_world:  # one world: every lane's clearance at once
+            gap = clearance(state, worlds[0], settings.ground_z, vehicle.radius)
+        else:
+            for i in range(WIDTH):  # the clearance to each flight's own world
+                if termination[i] == RUNNING:
+                    gap = with_lane(gap, i, clearance((state_a[0, i], state_a[1, i], state_a[2, i]), worlds[i],
+                                                      settings.ground_z, vehicle.radius))
         trig = pose(state, rotation, q_matrix)
         tilt = trig[1] * trig[3]  # c_phi c_theta
         if step % settings.sensor_every == 0 or step % settings.guidance_every == 0:
@@ -306,6 +311,8 @@ def fly_group(packed: list) -> np.ndarray:
     destination = np.ascontiguousarray(np.stack([p[1] for p in lanes], axis=1), dtype=float)
     seeds = np.array([p[9].seed for p in lanes], dtype=np.int64)
     results = np.empty((WIDTH, N_METRICS))
-    fly_lanes(initial, destination, first[2], first[3], first[4], first[5], tuple(p[6] for p in lanes),
-              tuple(p[7] for p in lanes), tuple(p[8] for p in lanes), first[9], seeds, first[10], results)
+    worlds = tuple(p[6] for p in lanes)
+    shared_world = all(w.shape == worlds[0].shape and np.array_equal(w, worlds[0]) for w in worlds)
+    fly_lanes(initial, destination, first[2], first[3], first[4], first[5], worlds, tuple(p[7] for p in lanes),
+              tuple(p[8] for p in lanes), first[9], seeds, first[10], shared_world, results)
     return results[:n]

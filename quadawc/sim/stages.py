@@ -65,9 +65,7 @@ def clearance(state, world, ground_z, radius):
     is not finite, so that :func:`terminate` finds the flight diverged.
     """
     gap = world_clearance(state[0], state[1], state[2], world)
-    ground_gap = ground_z - state[2]
-    if ground_gap < gap:
-        gap = ground_gap
+    gap = min(gap, ground_z - state[2])  # a select, not a branch: lanes of states too
     return gap - radius
 
 
