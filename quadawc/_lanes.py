@@ -400,9 +400,22 @@ def _extract(typingctx, values, index):
     return signature(result, values, index), codegen
 
 
+def with_lane(values, index, value):
+    """``values`` with lane ``index`` replaced by ``value``; for a number (every lane its own), ``value``."""
+    return value
+
+
+@overload(with_lane, jit_options={"error_model": "numpy"}, inline="always")
+def _with_lane(values, index, value):
+    if isinstance(values, Lanes):
+        return lambda values, index, value: _insert(values, index, value)
+    if isinstance(values, types.Float) and isinstance(value, (types.Float, types.Integer)):
+        return lambda values, index, value: float(value)
+    return None
+
+
 @intrinsic
-def with_lane(typingctx, values, index, value):
-    """``values`` with lane ``index`` replaced by ``value``."""
+def _insert(typingctx, values, index, value):
     def codegen(context, builder, sig, args):
         element = context.cast(builder, args[2], sig.args[2], types.float64)
         return builder.insert_element(_as_vector(context, builder, sig.args[0], args[0]), element,
@@ -466,10 +479,32 @@ def _reduce(name, combine):
     return reduce
 
 
-any_lane = _reduce("any_lane", "or_")
-any_lane.__doc__ = "Whether any lane of a mask (or a bool) is true."
-all_lanes = _reduce("all_lanes", "and_")
-all_lanes.__doc__ = "Whether every lane of a mask (or a bool) is true."
+_any_lane = _reduce("any_lane", "or_")
+_all_lanes = _reduce("all_lanes", "and_")
+
+
+def any_lane(mask):
+    """Whether any lane of a mask (or a bool) is true."""
+    return bool(mask)
+
+
+def all_lanes(mask):
+    """Whether every lane of a mask (or a bool) is true."""
+    return bool(mask)
+
+
+@overload(any_lane, jit_options={"error_model": "numpy"}, inline="always")
+def _any_lane_compiled(mask):
+    if isinstance(mask, (LaneMask, types.Boolean)):
+        return lambda mask: _any_lane(mask)
+    return None
+
+
+@overload(all_lanes, jit_options={"error_model": "numpy"}, inline="always")
+def _all_lanes_compiled(mask):
+    if isinstance(mask, (LaneMask, types.Boolean)):
+        return lambda mask: _all_lanes(mask)
+    return None
 
 
 # --- Arrays of lanes ---------------------------------------------------------------------------------------

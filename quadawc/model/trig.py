@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import math
 
-from quadawc._jit import by_lanes, inline_jit
+from quadawc._jit import inline_jit
 from quadawc._lanes import WIDTH, all_lanes, floor, lane, where, with_lane
 
 __all__ = ["sin_cos", "arctan"]
 
-_PIO4 = 7.85398163397448309616e-1
+_FOPI = 1.27323954473516268615  # 4 / pi
 # pi/4 in three parts whose products with an integer below 2^30 are exact (Cephes' DP1-DP3).
 _DP1, _DP2, _DP3 = 7.85398125648498535156e-1, 3.77489470793079817668e-8, 2.69515142907905952645e-15
 _REDUCED = 1.073741824e9  # 2^30: larger arguments lose the reduction's exactness
@@ -45,40 +45,38 @@ _Q0, _Q1, _Q2, _Q3, _Q4 = (2.485846490142306297962e1, 1.650270098316988542046e2,
 
 
 @inline_jit
-def _sin_cos_reduced(x):
-    """(sin x, cos x) for |x| < 2^30, a number or lanes: octant, reduction, one polynomial each."""
+def _polynomials(a, y):
+    """The reduced argument's sine and cosine polynomials, for |x| = ``a`` and its even octant index ``y``."""
+    z = ((a - y * _DP1) - y * _DP2) - y * _DP3  # in [-pi/4, pi/4]
+    zz = z * z
+    sine = z + z * (zz * (((((_S0 * zz + _S1) * zz + _S2) * zz + _S3) * zz + _S4) * zz + _S5))
+    cosine = 1.0 - 0.5 * zz + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
+    return sine, cosine
+
+
+@inline_jit
+def sin_cos(x):
+    """(sin x, cos x), x in rad: a number, or lanes (see the module's docstring).
+
+    Branch-free where it matters (every choice a select, the same for a number and for
+    lanes), so that it inlines into the closed loop as plain arithmetic; an argument out
+    of the reduction's range (|x| >= 2^30, infinite, NaN) takes libm, lane by lane.
+    """
     a = abs(x)
-    y = floor(a / _PIO4)  # the octant's index, an integer held as a float
+    y = floor(a * _FOPI)  # the octant's index, an integer held as a float
     j = y - 16.0 * floor(y * 0.0625)  # y mod 16, exactly
     odd = j - 2.0 * floor(j * 0.5)
     j = j + odd  # odd octants map to the next even one, whose reduced argument is negative
     y = y + odd
     j = j - 8.0 * floor(j * 0.125)  # 0, 2, 4 or 6
-    z = ((a - y * _DP1) - y * _DP2) - y * _DP3  # in [-pi/4, pi/4]
-    zz = z * z
-    sine = z + z * (zz * (((((_S0 * zz + _S1) * zz + _S2) * zz + _S3) * zz + _S4) * zz + _S5))
-    cosine = 1.0 - 0.5 * zz + zz * zz * (((((_C0 * zz + _C1) * zz + _C2) * zz + _C3) * zz + _C4) * zz + _C5)
-    upper = j > 3.0
-    quarter = where(upper, j - 4.0, j) == 2.0  # the octants where sine and cosine swap
-    flip = where(upper, -1.0, 1.0)
-    sin_x = where(quarter, cosine, sine) * flip * where(x < 0.0, -1.0, 1.0)
-    cos_x = where(quarter, sine, cosine) * flip * where(quarter, -1.0, 1.0)
-    return where(x == 0.0, x, sin_x), cos_x
-
-
-@inline_jit
-def _sin_cos_scalar(x):
-    """:func:`sin_cos` of a number."""
-    if not abs(x) < _REDUCED:  # large, infinite or NaN
-        return math.sin(x), math.cos(x)
-    return _sin_cos_reduced(x)
-
-
-@inline_jit
-def _sin_cos_lanes(x):
-    """:func:`sin_cos` of lanes: a lane out of the reduction's range takes libm, as alone."""
-    sine, cosine = _sin_cos_reduced(x)
-    reduced = abs(x) < _REDUCED
+    sine, cosine = _polynomials(a, y)
+    quarter = (j == 2.0) | (j == 6.0)  # the octants where sine and cosine swap
+    flip = where(j > 3.0, -1.0, 1.0)
+    sine, cosine = where(quarter, cosine, sine) * flip, where(quarter, sine, cosine) * flip
+    cosine = where(quarter, -cosine, cosine)
+    sine = where(x < 0.0, -sine, sine)
+    sine = where(x == 0.0, x, sine)  # a signed zero as libm gives it
+    reduced = a < _REDUCED
     if not all_lanes(reduced):
         for i in range(WIDTH):
             if not lane(reduced, i):
@@ -87,22 +85,26 @@ def _sin_cos_lanes(x):
     return sine, cosine
 
 
-#: (sin x, cos x), x in rad: a number, or lanes (see the module's docstring).
-sin_cos = by_lanes(_sin_cos_scalar, _sin_cos_lanes)
+@inline_jit
+def _rational(reduced, base, extra):
+    """base + atan(reduced), Cephes' rational function of the reduced argument."""
+    z = reduced * reduced
+    z = z * ((((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4) / (
+        ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4)
+    return base + (reduced * z + reduced + extra)
 
 
 @inline_jit
 def arctan(x):
-    """atan x in (-pi/2, pi/2), of a number or of lanes: Cephes' reduction and rational function."""
+    """atan x in (-pi/2, pi/2), of a number or of lanes: Cephes' reduction and rational function.
+
+    The three reductions are one division, whose numerator and denominator are selected:
+    -1 / |x| above tan(3 pi / 8), |x| / 1 up to 0.66, (|x| - 1) / (|x| + 1) between.
+    """
     a = abs(x)
     big = a > _T3P8
     small = a <= 0.66
-    reduced = where(big, -(1.0 / max(a, 1.0)), where(small, a, (a - 1.0) / (a + 1.0)))
-    base = where(big, _PIO2, where(small, 0.0, 0.5 * _PIO2))
-    extra = where(big, _MOREBITS, where(small, 0.0, 0.5 * _MOREBITS))
-    z = reduced * reduced
-    z = z * ((((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4) / (
-        ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4)
-    z = reduced * z + reduced + extra
-    y = base + z
+    reduced = where(big, -1.0, where(small, a, a - 1.0)) / where(big, a, where(small, 1.0, a + 1.0))
+    y = _rational(reduced, where(big, _PIO2, where(small, 0.0, 0.5 * _PIO2)),
+                  where(big, _MOREBITS, where(small, 0.0, 0.5 * _MOREBITS)))
     return where(x == 0.0, x, where(x < 0.0, -y, y))

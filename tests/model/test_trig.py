@@ -60,6 +60,7 @@ def test_accurate(x):
     _check(np.array([x]))
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="pure Python's math.sin raises on infinity; compiled, it is NaN")
 def test_large_and_special_arguments_as_libm():
     x = np.array([0.0, -0.0, 1.1e9, -3e15, 1e300, math.inf, -math.inf, math.nan, 5e-324, -1e-300])
     out = np.empty((3, x.size))
