@@ -123,21 +123,25 @@ def _is_operand(ty):
     return isinstance(ty, (Lanes, types.Float, types.Integer))
 
 
-def _binary(op, method):
-    @infer_global(op)
+def _lanes_binary(function, result, combine):
+    """Type and lower ``function(a, b)`` for lanes with lanes or numbers: ``combine(builder, a, b)`` of two vectors."""
+    @infer_global(function)
     class _Typing(AbstractTemplate):
         def generic(self, args, kws):
             if len(args) == 2 and any(isinstance(a, Lanes) for a in args) and all(_is_operand(a) for a in args):
-                return signature(lanes, *args)
+                return signature(result, *args)
             return None
 
     def lower(context, builder, sig, args):
-        left = _as_vector(context, builder, sig.args[0], args[0])
-        right = _as_vector(context, builder, sig.args[1], args[1])
-        return getattr(builder, method)(left, right, flags=_FLAGS)
+        return combine(builder, _as_vector(context, builder, sig.args[0], args[0]),
+                       _as_vector(context, builder, sig.args[1], args[1]))
 
     for operand_types in ((Lanes, Lanes), (types.Number, Lanes), (Lanes, types.Number)):
-        lower_builtin(op, *operand_types)(lower)
+        lower_builtin(function, *operand_types)(lower)
+
+
+def _binary(op, method):
+    _lanes_binary(op, lanes, lambda builder, left, right: getattr(builder, method)(left, right, flags=_FLAGS))
 
 
 for _op, _iop, _method in ((operator.add, operator.iadd, "fadd"), (operator.sub, operator.isub, "fsub"),
@@ -170,22 +174,10 @@ def _power(context, builder, sig, args):
 
 
 def _compare(op, predicate):
-    @infer_global(op)
-    class _Typing(AbstractTemplate):
-        def generic(self, args, kws):
-            if len(args) == 2 and any(isinstance(a, Lanes) for a in args) and all(_is_operand(a) for a in args):
-                return signature(lane_mask, *args)
-            return None
-
-    def lower(context, builder, sig, args):
-        left = _as_vector(context, builder, sig.args[0], args[0])
-        right = _as_vector(context, builder, sig.args[1], args[1])
-        if predicate == "!=":  # as Numba's scalar !=: true for NaN
-            return builder.fcmp_unordered(predicate, left, right)
-        return builder.fcmp_ordered(predicate, left, right)
-
-    for operand_types in ((Lanes, Lanes), (types.Number, Lanes), (Lanes, types.Number)):
-        lower_builtin(op, *operand_types)(lower)
+    if predicate == "!=":  # as Numba's scalar !=: true for NaN
+        _lanes_binary(op, lane_mask, lambda builder, left, right: builder.fcmp_unordered(predicate, left, right))
+    else:
+        _lanes_binary(op, lane_mask, lambda builder, left, right: builder.fcmp_ordered(predicate, left, right))
 
 
 for _op, _predicate in ((operator.lt, "<"), (operator.le, "<="), (operator.gt, ">"), (operator.ge, ">="),
@@ -317,20 +309,8 @@ for _function in (math.isfinite, math.isnan, math.isinf):
 
 def _min_max(function, predicate):
     # Numba's scalar min(a, b) is select(b < a, b, a) and max(a, b) select(b > a, b, a): kept lane by lane.
-    @infer_global(function)
-    class _Typing(AbstractTemplate):
-        def generic(self, args, kws):
-            if len(args) == 2 and any(isinstance(a, Lanes) for a in args) and all(_is_operand(a) for a in args):
-                return signature(lanes, *args)
-            return None
-
-    def lower(context, builder, sig, args):
-        first = _as_vector(context, builder, sig.args[0], args[0])
-        second = _as_vector(context, builder, sig.args[1], args[1])
-        return builder.select(builder.fcmp_ordered(predicate, second, first), second, first)
-
-    for operand_types in ((Lanes, Lanes), (types.Number, Lanes), (Lanes, types.Number)):
-        lower_builtin(function, *operand_types)(lower)
+    _lanes_binary(function, lanes, lambda builder, first, second: builder.select(
+        builder.fcmp_ordered(predicate, second, first), second, first))
 
 
 _min_max(min, "<")
@@ -549,7 +529,13 @@ def view(typingctx, array):
     return signature(result, array), codegen
 
 
-def _element_pointer(context, builder, view_type, view_value, indices):
+def _element_pointer(context, builder, view_type, view_value, index_type, index):
+    """The pointer to the lanes of element ``index`` (an int, or a tuple of the view's ndim ints)."""
+    if isinstance(index_type, types.BaseTuple):
+        indices, index_types = cgutils.unpack_tuple(builder, index), index_type.types
+    else:
+        indices, index_types = [index], [index_type]
+    indices = [context.cast(builder, i, t, types.intp) for i, t in zip(indices, index_types)]
     proxy = cgutils.create_struct_proxy(view_type)(context, builder, value=view_value)
     shape = cgutils.unpack_tuple(builder, proxy.shape)
     flat = indices[0]
@@ -563,13 +549,7 @@ def _element_pointer(context, builder, view_type, view_value, indices):
 def load(typingctx, lane_view, index):
     """The lanes of ``lane_view[index]`` (an int, or a tuple of ints of the view's ndim)."""
     def codegen(context, builder, sig, args):
-        if isinstance(sig.args[1], types.BaseTuple):
-            indices = cgutils.unpack_tuple(builder, args[1])
-            index_types = sig.args[1].types
-        else:
-            indices, index_types = [args[1]], [sig.args[1]]
-        indices = [context.cast(builder, i, t, types.intp) for i, t in zip(indices, index_types)]
-        return builder.load(_element_pointer(context, builder, sig.args[0], args[0], indices), align=8)
+        return builder.load(_element_pointer(context, builder, sig.args[0], args[0], sig.args[1], args[1]), align=8)
     return signature(lanes, lane_view, index), codegen
 
 
@@ -577,13 +557,7 @@ def load(typingctx, lane_view, index):
 def store(typingctx, lane_view, index, value):
     """``lane_view[index] = value`` (lanes, or a number for every lane)."""
     def codegen(context, builder, sig, args):
-        if isinstance(sig.args[1], types.BaseTuple):
-            indices = cgutils.unpack_tuple(builder, args[1])
-            index_types = sig.args[1].types
-        else:
-            indices, index_types = [args[1]], [sig.args[1]]
-        indices = [context.cast(builder, i, t, types.intp) for i, t in zip(indices, index_types)]
-        pointer = _element_pointer(context, builder, sig.args[0], args[0], indices)
+        pointer = _element_pointer(context, builder, sig.args[0], args[0], sig.args[1], args[1])
         builder.store(_as_vector(context, builder, sig.args[2], args[2]), pointer, align=8)
         return context.get_dummy_value()
     return signature(types.none, lane_view, index, value), codegen

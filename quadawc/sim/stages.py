@@ -28,7 +28,11 @@ are in :mod:`quadawc.control.guidance`; ``observe``, ``reachable``, ``command`` 
 ``after_step`` are the strategy hooks of :mod:`quadawc.strategies.dispatch`, the only
 place where a strategy is picked. The stages take arrays, scalars and tuples (4-tuples of
 the wrench; per-rotor tuples of :func:`quadawc.model.saturation.rotor_slots` values), never
-tuples of arrays (see :mod:`quadawc.sim.kernel` on reference counts). Units are SI; the
+tuples of arrays (see :mod:`quadawc.sim.kernel` on reference counts). The same functions
+fly four flights at once in SIMD lanes (:mod:`quadawc.sim.lanes`): given lanes and lane
+views (:mod:`quadawc._lanes`) for numbers and arrays, so a choice that depends on a
+flight's values is a select (``min``, ``max``, :func:`~quadawc._lanes.where`), not a
+branch. Units are SI; the
 state is (x, y, z, U, V, W, phi, theta, psi, omega1, omega2, omega3) as in
 :mod:`quadawc.model.dynamics`.
 """
