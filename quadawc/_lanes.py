@@ -27,6 +27,7 @@ import operator
 
 import numpy as np
 from llvmlite import ir
+import numba
 from numba import types
 from numba.core import cgutils, typing
 from numba.core.typeconv import Conversion
@@ -317,25 +318,26 @@ _min_max(min, "<")
 _min_max(max, ">")
 
 
-def floor(x):
+def _floor_python(x):
     """The largest integer not above ``x``, as a float (``np.floor``); lane by lane for lanes."""
     return float(math.floor(x)) if math.isfinite(x) else x
 
 
-@overload(floor, jit_options={"error_model": "numpy"}, inline="always")
-def _floor(x):
-    if isinstance(x, Lanes):
-        return lambda x: _floor_lanes(x)
-    if isinstance(x, (types.Float, types.Integer)):
-        return lambda x: np.floor(x)
-    return None
-
-
 @intrinsic
-def _floor_lanes(typingctx, x):
-    def codegen(context, builder, sig, args):
-        return _vector_intrinsic(f"llvm.floor.v{WIDTH}f64")(context, builder, sig, args)
-    return signature(lanes, x), codegen
+def _floor_compiled(typingctx, x):
+    if isinstance(x, Lanes):
+        def vector(context, builder, sig, args):
+            return _vector_intrinsic(f"llvm.floor.v{WIDTH}f64")(context, builder, sig, args)
+        return signature(lanes, x), vector
+    if not isinstance(x, (types.Float, types.Integer)):
+        return None
+
+    def scalar(context, builder, sig, args):
+        value = context.cast(builder, args[0], sig.args[0], types.float64)
+        function = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.DoubleType(), [ir.DoubleType()]),
+                                                  "llvm.floor.f64")
+        return builder.call(function, [value])
+    return signature(types.float64, x), scalar
 
 
 @intrinsic
@@ -357,91 +359,83 @@ def from_scalars(typingctx, a, b, c, d):
     return signature(lanes, a, b, c, d), codegen
 
 
-def lane(values, index):
+# What follows is compiled as intrinsics, not overloads: typed at a call site in one step,
+# with nothing to inline. The trigonometry (quadawc.model.trig) calls them dozens of times in
+# every step; as inlined overloads they cost the kernels much of their compile time. With the
+# JIT off they are the plain Python functions below (there are no lanes then).
+
+
+def _lane_python(values, index):
     """Lane ``index`` of ``values`` (lanes or a mask); a number or a bool is its own every lane."""
     return values
 
 
-@overload(lane, jit_options={"error_model": "numpy"}, inline="always")
-def _lane(values, index):
+@intrinsic
+def _lane_compiled(typingctx, values, index):
     if isinstance(values, (Lanes, LaneMask)):
-        return lambda values, index: _extract(values, index)
-    if isinstance(values, (types.Number, types.Boolean)):
-        return lambda values, index: values
-    return None
+        result = types.boolean if isinstance(values, LaneMask) else types.float64
+
+        def extract(context, builder, sig, args):
+            return builder.extract_element(args[0], builder.trunc(args[1], _I32))
+        return signature(result, values, index), extract
+    if not isinstance(values, (types.Number, types.Boolean)):
+        return None
+
+    def same(context, builder, sig, args):
+        return args[0]
+    return signature(values, values, index), same
 
 
-@intrinsic
-def _extract(typingctx, values, index):
-    result = types.boolean if isinstance(values, LaneMask) else types.float64
-
-    def codegen(context, builder, sig, args):
-        return builder.extract_element(args[0], builder.trunc(args[1], _I32))
-    return signature(result, values, index), codegen
-
-
-def with_lane(values, index, value):
+def _with_lane_python(values, index, value):
     """``values`` with lane ``index`` replaced by ``value``; for a number (every lane its own), ``value``."""
-    return value
-
-
-@overload(with_lane, jit_options={"error_model": "numpy"}, inline="always")
-def _with_lane(values, index, value):
-    if isinstance(values, Lanes):
-        return lambda values, index, value: _insert(values, index, value)
-    if isinstance(values, types.Float) and isinstance(value, (types.Float, types.Integer)):
-        return lambda values, index, value: float(value)
-    return None
+    return float(value)
 
 
 @intrinsic
-def _insert(typingctx, values, index, value):
-    def codegen(context, builder, sig, args):
-        element = context.cast(builder, args[2], sig.args[2], types.float64)
-        return builder.insert_element(_as_vector(context, builder, sig.args[0], args[0]), element,
-                                      builder.trunc(args[1], _I32))
-    return signature(lanes, values, index, value), codegen
+def _with_lane_compiled(typingctx, values, index, value):
+    if isinstance(values, Lanes):
+        def insert(context, builder, sig, args):
+            element = context.cast(builder, args[2], sig.args[2], types.float64)
+            return builder.insert_element(args[0], element, builder.trunc(args[1], _I32))
+        return signature(lanes, values, index, value), insert
+    if not (isinstance(values, types.Float) and isinstance(value, (types.Float, types.Integer))):
+        return None
+
+    def replace(context, builder, sig, args):
+        return context.cast(builder, args[2], sig.args[2], types.float64)
+    return signature(types.float64, values, index, value), replace
 
 
-def where(condition, if_true, if_false):
-    """``if_true`` where ``condition`` holds, else ``if_false``: lane by lane for a mask, ``a if c else b`` for a bool."""
+def _where_python(condition, if_true, if_false):
+    """``if_true`` where ``condition`` holds, else ``if_false``: lane by lane for a mask, ``a if c else b`` for a bool.
+
+    Compiled, always a select: both values are computed anyway (they are arguments).
+    """
     return if_true if condition else if_false
 
 
-@overload(where, jit_options={"error_model": "numpy"}, inline="always")
-def _where(condition, if_true, if_false):
-    if isinstance(condition, types.Boolean):
-        if isinstance(if_true, Lanes) or isinstance(if_false, Lanes):
-            return lambda condition, if_true, if_false: _select(condition, if_true, if_false)
-        # A select, not a branch: both values are computed anyway, and Numba's inlining of a
-        # conditional expression breaks its SSA pass (NumbaIRAssumptionWarning).
-        return lambda condition, if_true, if_false: _select_scalar(condition, if_true, if_false)
-    if isinstance(condition, LaneMask):
-        return lambda condition, if_true, if_false: _select(condition, if_true, if_false)
-    return None
-
-
 @intrinsic
-def _select(typingctx, condition, if_true, if_false):
-    def codegen(context, builder, sig, args):
-        mask = args[0]
-        if isinstance(sig.args[0], types.Boolean):
-            mask = _splat(builder, mask, _MASK)
-        return builder.select(mask, _as_vector(context, builder, sig.args[1], args[1]),
-                              _as_vector(context, builder, sig.args[2], args[2]))
-    return signature(lanes, condition, if_true, if_false), codegen
+def _where_compiled(typingctx, condition, if_true, if_false):
+    vector = isinstance(condition, LaneMask) or isinstance(if_true, Lanes) or isinstance(if_false, Lanes)
+    if not isinstance(condition, (LaneMask, types.Boolean)):
+        return None
+    if vector:
+        if not (_is_operand(if_true) and _is_operand(if_false)):
+            return None
 
-
-@intrinsic
-def _select_scalar(typingctx, condition, if_true, if_false):
+        def select_lanes(context, builder, sig, args):
+            mask = args[0] if isinstance(sig.args[0], LaneMask) else _splat(builder, args[0], _MASK)
+            return builder.select(mask, _as_vector(context, builder, sig.args[1], args[1]),
+                                  _as_vector(context, builder, sig.args[2], args[2]))
+        return signature(lanes, condition, if_true, if_false), select_lanes
     result = typingctx.unify_types(if_true, if_false)
     if result is None or not isinstance(result, (types.Number, types.Boolean)):
         return None
 
-    def codegen(context, builder, sig, args):
+    def select(context, builder, sig, args):
         return builder.select(args[0], context.cast(builder, args[1], sig.args[1], result),
                               context.cast(builder, args[2], sig.args[2], result))
-    return signature(result, condition, if_true, if_false), codegen
+    return signature(result, condition, if_true, if_false), select
 
 
 def _reduce(name, combine):
@@ -459,32 +453,26 @@ def _reduce(name, combine):
     return reduce
 
 
-_any_lane = _reduce("any_lane", "or_")
-_all_lanes = _reduce("all_lanes", "and_")
-
-
-def any_lane(mask):
+def _any_lane_python(mask):
     """Whether any lane of a mask (or a bool) is true."""
     return bool(mask)
 
 
-def all_lanes(mask):
+def _all_lanes_python(mask):
     """Whether every lane of a mask (or a bool) is true."""
     return bool(mask)
 
 
-@overload(any_lane, jit_options={"error_model": "numpy"}, inline="always")
-def _any_lane_compiled(mask):
-    if isinstance(mask, (LaneMask, types.Boolean)):
-        return lambda mask: _any_lane(mask)
-    return None
-
-
-@overload(all_lanes, jit_options={"error_model": "numpy"}, inline="always")
-def _all_lanes_compiled(mask):
-    if isinstance(mask, (LaneMask, types.Boolean)):
-        return lambda mask: _all_lanes(mask)
-    return None
+if numba.config.DISABLE_JIT:
+    floor, lane, with_lane, where = _floor_python, _lane_python, _with_lane_python, _where_python
+    any_lane, all_lanes = _any_lane_python, _all_lanes_python
+else:
+    floor, lane, with_lane, where = _floor_compiled, _lane_compiled, _with_lane_compiled, _where_compiled
+    any_lane, all_lanes = _reduce("any_lane", "or_"), _reduce("all_lanes", "and_")
+    for _compiled, _python in ((floor, _floor_python), (lane, _lane_python), (with_lane, _with_lane_python),
+                               (where, _where_python), (any_lane, _any_lane_python),
+                               (all_lanes, _all_lanes_python)):
+        _compiled.__doc__ = _python.__doc__
 
 
 # --- Arrays of lanes ---------------------------------------------------------------------------------------

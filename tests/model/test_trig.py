@@ -73,10 +73,18 @@ def test_large_and_special_arguments_as_libm():
 
 
 def test_the_pure_python_functions_are_the_compiled_ones():
-    x = np.array([0.3, -2.0, 7.5, 1e-5, 3.0, -0.9])
-    out = np.empty((3, x.size))
-    _compiled(x, out)
-    python = np.array([[getattr(sin_cos, "py_func", sin_cos)(v)[0] for v in x],
-                       [getattr(sin_cos, "py_func", sin_cos)(v)[1] for v in x],
-                       [getattr(arctan, "py_func", arctan)(v) for v in x]])
+    # With the JIT off (a process of its own), the same functions run as Python, on the same floats.
+    import json
+    import os
+    import subprocess
+    import sys
+
+    values = [0.3, -2.0, 7.5, 1e-5, 3.0, -0.9, 2.5, 100.25]
+    code = ("import json; from quadawc.model.trig import sin_cos, arctan; "
+            f"print(json.dumps([[sin_cos(v)[0], sin_cos(v)[1], arctan(v)] for v in {values!r}]))")
+    child = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, NUMBA_DISABLE_JIT="1"),
+                           capture_output=True, text=True, timeout=300, check=True)
+    python = np.array(json.loads(child.stdout.strip().splitlines()[-1])).T
+    out = np.empty((3, len(values)))
+    _compiled(np.array(values), out)
     np.testing.assert_array_equal(out, python)
