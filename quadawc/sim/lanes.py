@@ -34,6 +34,7 @@ import numpy as np
 from quadawc._jit import jit
 from quadawc._lanes import WIDTH, keep_alive, lane, splat, view, with_lane
 from quadawc.control.guidance import filter_step, repulsive_velocity
+from quadawc.model.actuators import has_motor_dynamics
 from quadawc.model.saturation import hover_squared_speed, rotor_tuple, squared_speeds_from_wrench
 from quadawc.model.sensor import SCAN_WORK_ROWS, scan
 from quadawc.model.wind import tabulate_wind
@@ -289,10 +290,9 @@ def lane_key(scenario, packed, logging: bool):
     from quadawc.sim.pack import flies_quad_x
 
     vehicle, settings = packed[2], packed[9]
+    motors = getattr(has_motor_dynamics, "py_func", has_motor_dynamics)(vehicle)  # as the kernel decides it
     if (numba.config.DISABLE_JIT or logging or not flies_quad_x(scenario)
-            or not isinstance(settings.controller, PaperController)
-            or (settings.saturation and (vehicle.motor_time_constant > 0.0
-                                         or math.isfinite(vehicle.max_propeller_acceleration)))):
+            or not isinstance(settings.controller, PaperController) or (settings.saturation and motors)):
         return None
     return _frozen((packed[2], packed[3], packed[4], packed[5], settings._replace(seed=0), packed[10]))
 

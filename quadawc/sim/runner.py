@@ -48,11 +48,14 @@ def warn_unsolved_loop(scenario: Scenario, residual: float, stacklevel: int = 2)
                       AwcResidualWarning, stacklevel=stacklevel)
 
 
-def _fly(scenario: Scenario, log) -> Result:
-    """Pack, fly and wrap up one scenario (``log`` as in :func:`simulate_batch`)."""
+def _fly(scenario: Scenario, log, packed=None) -> Result:
+    """Pack (unless ``packed`` holds :func:`~quadawc.sim.pack.pack`'s), fly and wrap up one scenario.
+
+    ``log`` as in :func:`simulate_batch`.
+    """
     log_every, logging = resolve_log(scenario, log)
     check_log_budget(scenario, log)
-    args = pack(scenario, log_every)  # ..., settings, strategy family
+    args = packed or pack(scenario, log_every)  # ..., settings, strategy family
     settings = args[-2]
     data = np.full((log_rows(settings, logging), log_width(scenario)), np.nan)
     metrics = np.empty(N_METRICS)
@@ -80,24 +83,26 @@ def _fly_lanes(scenarios: list[Scenario], packed: list) -> list[Result]:
     return results
 
 
-def _tasks(chunk: list[Scenario], log, lanes: bool) -> list[tuple[list[int], list]]:
-    """The chunk's flights as tasks: (indices, packed) of a group flown in lanes, or ([i], []) of a flight alone.
+def _tasks(chunk: list[Scenario], log, lanes: bool) -> list[tuple[list[int], list, bool]]:
+    """The chunk's flights as tasks: (indices, packed, True) of a group flown in lanes, or ([i], [packed], False)
+    of a flight alone (packed already, or [] where lanes are off).
 
     Flights of one :func:`quadawc.sim.lanes.lane_key` go in groups of WIDTH in their
     order; the key's last group may have fewer (its other lanes fly copies).
     """
     groups: dict = {}
-    tasks: list[tuple[list[int], list]] = []
+    tasks: list[tuple[list[int], list, bool]] = []
     for i, scenario in enumerate(chunk):
-        key = None
-        if lanes:
-            log_every, logging = resolve_log(scenario, log)
-            packed = pack(scenario, log_every)
-            key = lane_key(scenario, packed, logging)
-        if key is None:
-            tasks.append(([i], []))
+        if not lanes:
+            tasks.append(([i], [], False))
             continue
-        group = groups.setdefault(key, ([], []))
+        log_every, logging = resolve_log(scenario, log)
+        packed = pack(scenario, log_every)
+        key = lane_key(scenario, packed, logging)
+        if key is None:
+            tasks.append(([i], [packed], False))  # flown alone, packed once
+            continue
+        group = groups.setdefault(key, ([], [], True))
         group[0].append(i)
         group[1].append(packed)
         if len(group[0]) == WIDTH:
@@ -155,18 +160,18 @@ def simulate_batch(
     threads = min(workers, len(scenarios))
     pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="quadawc") if threads > 1 else None
 
-    def run(task: tuple[list[int], list]) -> list[Result]:
-        indices, packed = task
-        if packed:
+    def run(task: tuple[list[int], list, bool]) -> list[Result]:
+        indices, packed, in_lanes = task
+        if in_lanes:
             return _fly_lanes([chunk[i] for i in indices], packed)
-        return [_fly(chunk[indices[0]], log)]
+        return [_fly(chunk[indices[0]], log, packed[0] if packed else None)]
 
     try:
         for start in range(0, len(scenarios), chunk_size):
             chunk = scenarios[start:start + chunk_size]
             tasks = _tasks(chunk, log, lanes)
             done: list[Result | None] = [None] * len(chunk)
-            for (indices, _), flown in zip(tasks, map(run, tasks) if pool is None else pool.map(run, tasks)):
+            for (indices, _, _), flown in zip(tasks, map(run, tasks) if pool is None else pool.map(run, tasks)):
                 for i, result in zip(indices, flown):
                     done[i] = result
             results.extend(done)
