@@ -1,4 +1,4 @@
-"""Flights in SIMD lanes: :data:`~quadawc._lanes.WIDTH` flights flown in lockstep, in the registers' lanes.
+"""Flights in SIMD lanes: :data:`~quadawc._lanes.WIDTH` flights at a time flown in lockstep, in the registers' lanes.
 
 :func:`fly_lanes` is the loop of :func:`quadawc.sim.kernel.fly_steps` over a *group* of
 flights that share their vehicle, gains, guidance, sensor, run settings (but the seed) and
@@ -17,8 +17,13 @@ lane exactly as alone:
 
 So a flight in lanes equals the same flight alone bit for bit (the tests fly both). A
 flight that ends leaves its lane: its results are taken at its last step, as the single
-kernel takes them, and the lane's later values are never read again. The group flies until
-its last flight ends.
+kernel takes them, and the lane's later values are never read again. The next flight of
+the group takes the lane at the next step that is a multiple of the sensor's and the
+guidance's periods (50 control steps in the paper's scenario), so every lane still senses
+and guides at the same steps; each lane counts its own steps (its time, its wind, its
+first step, its step limit), and its workspace starts as
+:func:`quadawc.sim.kernel.new_workspace` makes it. The group flies until its last flight
+ends.
 
 Lanes fly the paper's controller on the quad-X with all rotors, without motor dynamics
 and with summary logging; :func:`lane_key` says whether a scenario can
@@ -31,7 +36,7 @@ import math
 
 import numpy as np
 
-from quadawc._jit import jit
+from quadawc._jit import inline_jit, jit
 from quadawc._lanes import WIDTH, keep_alive, lane, splat, view, with_lane
 from quadawc.control.guidance import filter_step, repulsive_velocity
 from quadawc.model.actuators import has_motor_dynamics
@@ -55,58 +60,87 @@ def _lane_tuple(values, index):
     return lane(values[0], index), lane(values[1], index), lane(values[2], index), lane(values[3], index)
 
 
+@inline_jit
+def _lanes_of(values):
+    """A lane mask from a float array of shape (1, WIDTH): the lanes holding more than 0.5."""
+    return view(values)[0] > 0.5
+
+
 @jit
-def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds, wind_tables, wind_series, settings,
-              seeds, strategy, shared_world, results):
-    """Fly :data:`~quadawc._lanes.WIDTH` flights in lockstep to their terminations (see the module's docstring).
+def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds, world_rows, wind_tables,
+              wind_table_rows, wind_series, wind_series_rows, settings, seeds, strategy, shared_world, results):
+    """Fly n flights, :data:`~quadawc._lanes.WIDTH` at a time in lockstep, to their terminations (see the module).
+
+    The flights take the lanes in their order; a lane whose flight ends takes the next
+    flight at the next step that is a multiple of both the sensor's and the guidance's
+    periods (so that every lane senses and guides at the same steps), and idles once none
+    is left.
 
     Parameters
     ----------
-    initial : ndarray, shape (12, WIDTH)
-        The flights' initial states, one lane each.
-    destination : ndarray, shape (3, WIDTH)
+    initial : ndarray, shape (12, n)
+        The flights' initial states, one column each.
+    destination : ndarray, shape (3, n)
         In I (m).
     vehicle, gains, guidance, directions, settings, strategy
         As :func:`quadawc.sim.kernel.run_kernel` takes them, the same for every flight
         (``settings.seed`` is not read: ``seeds`` are).
-    worlds, wind_tables, wind_series : tuples of WIDTH arrays
-        Each flight's own, as :func:`~quadawc.sim.kernel.run_kernel` takes them.
-    seeds : ndarray of int64, shape (WIDTH,)
+    worlds, wind_tables, wind_series : ndarray, 2-D
+        The flights' worlds, wind tables and wind series of
+        :func:`~quadawc.sim.kernel.run_kernel`, one after the other: flight k's are rows
+        ``world_rows[k]:world_rows[k + 1]`` and likewise (``*_rows``: int64, shape (n + 1,)).
+    seeds : ndarray of int64, shape (n,)
         The sensors' noise seeds.
     shared_world : bool
-        Whether the worlds are one: the clearance is then taken in lanes.
-    results : ndarray, shape (WIDTH, N_METRICS)
+        Whether all the flights' worlds are one: the clearance is then taken in lanes.
+    results : ndarray, shape (n, N_METRICS)
         Receives each flight's summary metrics (:data:`quadawc.sim.layout.METRICS`).
+
+    Returns
+    -------
+    steps : int
+        The steps the lanes flew (each step flies every lane).
     """
     h = settings.control_step
     substep = h / settings.substeps
     n_rays = directions.shape[1]
+    n_flights = initial.shape[1]
+    a, b = settings.sensor_every, settings.guidance_every  # refills at multiples of their least common multiple
+    while b != 0:
+        a, b = b, a % b
+    refill_every = settings.sensor_every // a * settings.guidance_every
+    hover = math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed))
     # The workspace of quadawc.sim.kernel.Workspace, each float a lane array; what runs lane by lane has its own.
-    state_a = initial.copy()
-    position_a = initial[0:3].copy()
+    state_a = np.zeros((12, WIDTH))
+    position_a = np.zeros((3, WIDTH))
+    goal_a = np.zeros((3, WIDTH))
     rotation_a = np.empty((3, 3, WIDTH))
     q_matrix_a = np.empty((3, 3, WIDTH))
     velocities_a = np.zeros((3, 3, WIDTH))
     filter_state_a = np.zeros((3, 4, WIDTH))
     filter_scratch_a = np.empty((4, WIDTH))
-    desired_a = np.empty((4, 3, WIDTH))
-    derivative_memory_a = np.empty((2, 3, WIDTH))
+    desired_a = np.zeros((4, 3, WIDTH))
+    derivative_memory_a = np.zeros((2, 3, WIDTH))
     torques_a = np.empty((2, 3, WIDTH))
     nominal_a = np.empty((4, WIDTH))
     parts_a = np.empty((8, WIDTH))
     wrenches_a = np.zeros((3, 4, WIDTH))
     squared_a = np.zeros((3, 4, WIDTH))
-    motor_speeds_a = np.full((4, WIDTH), math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed)))
+    motor_speeds_a = np.full((4, WIDTH), hover)
     target_speeds_a = np.empty((4, WIDTH))
-    wind_block_a = np.empty((WIND_BLOCK * settings.substeps, 3, WIDTH))
-    metrics_a = np.empty((N_METRICS, WIDTH))
+    wind_block_a = np.zeros((WIND_BLOCK * settings.substeps, 3, WIDTH))
+    metrics_a = np.zeros((N_METRICS, WIDTH))
+    x_aw_a = np.zeros((4, WIDTH))
+    residual_a = np.zeros((1, WIDTH))
+    first_a = np.zeros((1, WIDTH))  # 1.0 in the lanes whose flight flies its first step
+    ended_a = np.ones((1, WIDTH))  # 1.0 in the lanes with no flight flying
     controller_memory = np.zeros(1)
     controller_flags = np.zeros(1, dtype=np.int64)
     # Lane by lane: the sensed points, the scan's generator, the strategies' scratch and state.
     points = np.empty((WIDTH, n_rays, 3))
     scan_body = np.empty((n_rays, 3))
     scan_work = np.empty((SCAN_WORK_ROWS, n_rays))
-    rng = np.empty((WIDTH, 1), dtype=np.int64)
+    rng = np.ones((WIDTH, 1), dtype=np.int64)
     work = np.empty((WIDTH, WORK_SIZE))
     wind_scratch = np.empty((WIND_BLOCK * settings.substeps, 3))
     position_one = np.empty(3)
@@ -115,22 +149,16 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     metrics_one = np.empty(N_METRICS)
     n_points = np.zeros(WIDTH, dtype=np.int64)
     regions = np.zeros((WIDTH, 4), dtype=np.int64)
-    x_aw_a = np.zeros((4, WIDTH))
-    residual_a = np.zeros((1, WIDTH))
-    termination = np.full(WIDTH, RUNNING, dtype=np.int64)
-    for i in range(WIDTH):
-        rng[i, 0] = seeds[i] % 2147483646 + 1
-        one = metrics_one
-        start_metrics(one)
-        for m in range(N_METRICS):
-            metrics_a[m, i] = one[m]
+    termination = np.full(WIDTH, RUNNING + 1, dtype=np.int64)  # any code but RUNNING: no flight yet
+    flight = np.full(WIDTH, -1, dtype=np.int64)  # the flight in each lane
+    start = np.zeros(WIDTH, dtype=np.int64)  # the step at which it took the lane
     state, position, rotation, q_matrix = view(state_a), view(position_a), view(rotation_a), view(q_matrix_a)
     velocities, filter_state, filter_scratch = view(velocities_a), view(filter_state_a), view(filter_scratch_a)
     desired, derivative_memory, torques = view(desired_a), view(derivative_memory_a), view(torques_a)
     nominal, parts, wrenches, squared = view(nominal_a), view(parts_a), view(wrenches_a), view(squared_a)
     motor_speeds, target_speeds, wind_block, metrics = (view(motor_speeds_a), view(target_speeds_a),
                                                         view(wind_block_a), view(metrics_a))
-    x_aw_v, goal = view(x_aw_a), view(destination)
+    x_aw_v, goal = view(x_aw_a), view(goal_a)
     repulsive, attractive, commanded_velocity = velocities[0], velocities[1], velocities[2]
     gamma_d, gamma_d_dot, omega_d, omega_d_dot = desired[0], desired[1], desired[2], desired[3]
     gamma_memory, omega_memory = derivative_memory[0], derivative_memory[1]
@@ -138,19 +166,68 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     commanded, delivered, awc = wrenches[0], wrenches[1], wrenches[2]
     nominal_squared, squared_cmd, squared_now = squared[0], squared[1], squared[2]
     controller = settings.controller
+    shared = worlds[world_rows[0]:world_rows[1]]
     path_length = splat(0.0)
     gap = path_length
-    running = WIDTH
+    running = 0  # lanes with a flight flying
+    queued = 0  # the next flight to take a lane
+    oldest = 0  # the step at which the longest-flying lane's flight started
+    starting = False  # whether some lane flies its flight's first step
     step = 0
-    while running > 0:
-        time = step * h
+    while running > 0 or queued < n_flights:
+        if step % refill_every == 0 and running < WIDTH and queued < n_flights:
+            for i in range(WIDTH):  # a free lane takes the next flight, its workspace as new_workspace makes it
+                if termination[i] == RUNNING or queued == n_flights:
+                    continue
+                k = queued
+                queued += 1
+                flight[i], start[i], termination[i] = k, step, RUNNING
+                running += 1
+                for r in range(12):
+                    state_a[r, i] = initial[r, k]
+                for r in range(3):
+                    position_a[r, i] = initial[r, k]
+                    goal_a[r, i] = destination[r, k]
+                    for c in range(3):
+                        velocities_a[r, c, i] = 0.0
+                    for c in range(4):
+                        filter_state_a[r, c, i] = 0.0
+                        wrenches_a[r, c, i] = 0.0
+                        squared_a[r, c, i] = 0.0
+                for r in range(4):
+                    motor_speeds_a[r, i] = hover
+                    x_aw_a[r, i] = 0.0
+                    regions[i, r] = 0
+                residual_a[0, i] = 0.0
+                first_a[0, i] = 1.0
+                ended_a[0, i] = 0.0
+                n_points[i] = 0
+                rng[i, 0] = seeds[k] % 2147483646 + 1
+                start_metrics(metrics_one)
+                for m in range(N_METRICS):
+                    metrics_a[m, i] = metrics_one[m]
+                path_length = with_lane(path_length, i, 0.0)
+                block_row = (step % WIND_BLOCK) * settings.substeps
+                if block_row > 0:  # the wind for the rest of this block (the block's start tabulates it else)
+                    tabulate_wind(0, h, settings.substeps, wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
+                                  wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch)
+                    for r in range(block_row, wind_scratch.shape[0]):
+                        for c in range(3):
+                            wind_block_a[r, c, i] = wind_scratch[r - block_row, c]
+            oldest = step
+            for i in range(WIDTH):
+                if termination[i] == RUNNING:
+                    oldest = min(oldest, start[i])
+            starting = True
         if shared_world:  # one world: every lane's clearance at once
-            gap = clearance(state, worlds[0], settings.ground_z, vehicle.radius)
+            gap = clearance(state, shared, settings.ground_z, vehicle.radius)
         else:
             for i in range(WIDTH):  # the clearance to each flight's own world
                 if termination[i] == RUNNING:
-                    gap = with_lane(gap, i, clearance((state_a[0, i], state_a[1, i], state_a[2, i]), worlds[i],
-                                                      settings.ground_z, vehicle.radius))
+                    k = flight[i]
+                    gap = with_lane(gap, i, clearance((state_a[0, i], state_a[1, i], state_a[2, i]),
+                                                      worlds[world_rows[k]:world_rows[k + 1]], settings.ground_z,
+                                                      vehicle.radius))
         trig = pose(state, rotation, q_matrix)
         tilt = trig[1] * trig[3]  # c_phi c_theta
         if step % settings.sensor_every == 0 or step % settings.guidance_every == 0:
@@ -162,9 +239,10 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                     for c in range(3):
                         rotation_one[r, c] = rotation_a[r, c, i]
                 if step % settings.sensor_every == 0:
+                    k = flight[i]
                     n_points[i] = scan(position_one, rotation_one, directions, settings.rays_per_azimuth,
-                                       settings.sensor_range, settings.noise_std, worlds[i], rng[i], scan_work,
-                                       scan_body)
+                                       settings.sensor_range, settings.noise_std,
+                                       worlds[world_rows[k]:world_rows[k + 1]], rng[i], scan_work, scan_body)
                     sense(n_points[i], scan_body, position_one, rotation_one, points[i])
                 if step % settings.guidance_every == 0:
                     repulsive_velocity(points[i], n_points[i], position_one, rotation_one, guidance,
@@ -175,12 +253,17 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                 guide(repulsive, position, goal, guidance, attractive, commanded_velocity)
         x_aw = (x_aw_v[0], x_aw_v[1], x_aw_v[2], x_aw_v[3])
         seen_w, seen_rates = observe(strategy, state, x_aw)
-        reference(step == 0, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
+        first = _lanes_of(first_a)
+        reference(first, state, seen_w, filter_state, (trig[4], trig[5]), q_matrix, vehicle, gains, h, gamma_d,
                   gamma_d_dot, omega_d, omega_d_dot, gamma_memory, omega_memory)
         nominal_wrench(seen_w, seen_rates, filter_state, tilt, omega_d, omega_d_dot, vehicle, gains, tau_beta, tau_c,
                        nominal, parts)
-        replace_nominal(controller, step == 0, state, seen_w, seen_rates, filter_state, h, gamma_d, gamma_d_dot,
+        replace_nominal(controller, first, state, seen_w, seen_rates, filter_state, h, gamma_d, gamma_d_dot,
                         omega_d, omega_d_dot, tau_beta, tau_c, nominal, parts, controller_memory, controller_flags)
+        if starting:
+            for i in range(WIDTH):
+                first_a[0, i] = 0.0
+            starting = False
         squared_speeds_from_wrench(nominal, vehicle, nominal_squared)  # eq. (63) of the nominal wrench
         nominal_t = (nominal[0], nominal[1], nominal[2], nominal[3])
         if commands_nominal(strategy, settings.saturation):  # every lane commands its nominal wrench
@@ -215,33 +298,43 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
             for i in range(WIDTH):
                 if termination[i] != RUNNING:
                     continue
-                tabulate_wind(step, h, settings.substeps, wind_tables[i], wind_series[i], wind_scratch)
+                k = flight[i]
+                tabulate_wind(step - start[i], h, settings.substeps,
+                              wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
+                              wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch)
                 for r in range(wind_scratch.shape[0]):
                     for c in range(3):
                         wind_block_a[r, c, i] = wind_scratch[r, c]
         distance = math.sqrt((state[0] - goal[0]) ** 2 + (state[1] - goal[1]) ** 2 + (state[2] - goal[2]) ** 2)
         measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle, residual, gap,
                 rotation[2, 2])
-        if not still_running(state, distance, gap, step, settings.max_steps, settings.goal_tolerance):
+        if not still_running(state, distance, gap, step - oldest, settings.max_steps, settings.goal_tolerance,
+                             _lanes_of(ended_a)):
             for i in range(WIDTH):  # some flight meets a termination: each decided as alone
                 if termination[i] != RUNNING:
                     continue
+                flown = step - start[i]
                 code = terminate((state_a[0, i], state_a[1, i], state_a[2, i], state_a[3, i], state_a[4, i],
                                   state_a[5, i], state_a[6, i], state_a[7, i], state_a[8, i], state_a[9, i],
-                                  state_a[10, i], state_a[11, i]), lane(distance, i), lane(gap, i), step,
+                                  state_a[10, i], state_a[11, i]), lane(distance, i), lane(gap, i), flown,
                                  settings.max_steps, settings.goal_tolerance)
                 if code == RUNNING:
                     continue
                 termination[i] = code
+                ended_a[0, i] = 1.0
                 running -= 1
                 one = metrics_one
                 for m in range(N_METRICS):
                     one[m] = metrics_a[m, i]
-                finish_metrics(one, code, time, lane(path_length, i), lane(distance, i), 0, h)
+                finish_metrics(one, code, flown * h, lane(path_length, i), lane(distance, i), 0, h)
                 for m in range(N_METRICS):
-                    results[i, m] = one[m]
-            if running == 0:
+                    results[flight[i], m] = one[m]
+            if running == 0 and queued == n_flights:
                 break
+            oldest = step
+            for i in range(WIDTH):
+                if termination[i] == RUNNING:
+                    oldest = min(oldest, start[i])
         filter_step(filter_state, commanded_velocity, guidance, filter_scratch)
         if has_own_state(strategy):
             squared_cmd_t, squared_now_t = rotor_tuple(squared_cmd, vehicle), rotor_tuple(squared_now, vehicle)
@@ -259,11 +352,10 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
         for i in range(3):
             position[i] = state[i]
         step += 1
-    keep_alive((state_a, position_a, rotation_a, q_matrix_a, velocities_a, filter_state_a, filter_scratch_a, desired_a,
-                derivative_memory_a, torques_a, nominal_a, parts_a, wrenches_a, squared_a, motor_speeds_a,
-                target_speeds_a, wind_block_a, metrics_a, x_aw_a))  # the arrays behind the views
+    keep_alive((state_a, position_a, goal_a, rotation_a, q_matrix_a, velocities_a, filter_state_a, filter_scratch_a,
+                desired_a, derivative_memory_a, torques_a, nominal_a, parts_a, wrenches_a, squared_a, motor_speeds_a,
+                target_speeds_a, wind_block_a, metrics_a, x_aw_a, residual_a, first_a, ended_a))  # behind the views
     return step
-
 
 
 def _frozen(value):
@@ -297,22 +389,31 @@ def lane_key(scenario, packed, logging: bool):
     return _frozen((packed[2], packed[3], packed[4], packed[5], settings._replace(seed=0), packed[10]))
 
 
-def fly_group(packed: list) -> np.ndarray:
-    """Fly up to :data:`WIDTH` packed flights of one :func:`lane_key` in lanes; their metrics, shape (n, N_METRICS).
+def _rows(arrays: list) -> tuple[np.ndarray, np.ndarray]:
+    """2-D arrays one after the other, and where each starts: (concatenated, int64 offsets of shape (n + 1,))."""
+    rows = np.zeros(len(arrays) + 1, dtype=np.int64)
+    rows[1:] = np.cumsum([a.shape[0] for a in arrays])
+    return np.ascontiguousarray(np.concatenate(arrays), dtype=float), rows
 
-    A group of fewer flights fills its other lanes with copies of its last, whose results are dropped.
+
+def fly_group(packed: list) -> np.ndarray:
+    """Fly packed flights of one :func:`lane_key` in lanes, :data:`WIDTH` at a time; their metrics, shape (n, N_METRICS).
+
+    The flights take the lanes in their order, and a lane whose flight ends takes the next
+    (:func:`fly_lanes`).
     """
     n = len(packed)
-    if not 1 <= n <= WIDTH:
-        raise ValueError(f"fly_group: expected 1 to {WIDTH} flights, got {n}")
-    lanes = list(packed) + [packed[-1]] * (WIDTH - n)
-    first = lanes[0]
-    initial = np.ascontiguousarray(np.stack([p[0] for p in lanes], axis=1), dtype=float)
-    destination = np.ascontiguousarray(np.stack([p[1] for p in lanes], axis=1), dtype=float)
-    seeds = np.array([p[9].seed for p in lanes], dtype=np.int64)
-    results = np.empty((WIDTH, N_METRICS))
-    worlds = tuple(p[6] for p in lanes)
-    shared_world = all(w.shape == worlds[0].shape and np.array_equal(w, worlds[0]) for w in worlds)
-    fly_lanes(initial, destination, first[2], first[3], first[4], first[5], worlds, tuple(p[7] for p in lanes),
-              tuple(p[8] for p in lanes), first[9], seeds, first[10], shared_world, results)
-    return results[:n]
+    if n < 1:
+        raise ValueError("fly_group: expected at least one flight")
+    first = packed[0]
+    initial = np.ascontiguousarray(np.stack([p[0] for p in packed], axis=1), dtype=float)
+    destination = np.ascontiguousarray(np.stack([p[1] for p in packed], axis=1), dtype=float)
+    seeds = np.array([p[9].seed for p in packed], dtype=np.int64)
+    results = np.empty((n, N_METRICS))
+    shared_world = all(p[6].shape == first[6].shape and np.array_equal(p[6], first[6]) for p in packed)
+    worlds, world_rows = _rows([p[6] for p in packed])
+    tables, table_rows = _rows([p[7] for p in packed])
+    series, series_rows = _rows([p[8] for p in packed])
+    fly_lanes(initial, destination, first[2], first[3], first[4], first[5], worlds, world_rows, tables, table_rows,
+              series, series_rows, first[9], seeds, first[10], shared_world, results)
+    return results

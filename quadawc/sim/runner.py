@@ -74,7 +74,7 @@ def _fly(scenario: Scenario, log, packed=None) -> Result:
 
 
 def _fly_lanes(scenarios: list[Scenario], packed: list) -> list[Result]:
-    """Fly up to WIDTH scenarios of one lane key together in SIMD lanes (:mod:`quadawc.sim.lanes`)."""
+    """Fly scenarios of one lane key together in SIMD lanes (:mod:`quadawc.sim.lanes`)."""
     metrics = fly_group(packed)
     results = []
     for scenario, row in zip(scenarios, metrics):
@@ -83,12 +83,18 @@ def _fly_lanes(scenarios: list[Scenario], packed: list) -> list[Result]:
     return results
 
 
-def _tasks(chunk: list[Scenario], log, lanes: bool) -> list[tuple[list[int], list, bool]]:
-    """The chunk's flights as tasks: (indices, packed, True) of a group flown in lanes, or ([i], [packed], False)
+#: The most flights one task flies in lanes: enough that a lane rarely idles while the
+#: task's other flights fly, few enough that the tasks of a chunk keep every thread busy.
+LANE_TASK = 8 * WIDTH
+
+
+def _tasks(chunk: list[Scenario], log, lanes: bool, workers: int) -> list[tuple[list[int], list, bool]]:
+    """The chunk's flights as tasks: (indices, packed, True) of flights flown in lanes, or ([i], [packed], False)
     of a flight alone (packed already, or [] where lanes are off).
 
-    Flights of one :func:`quadawc.sim.lanes.lane_key` go in groups of WIDTH in their
-    order; the key's last group may have fewer (its other lanes fly copies).
+    The flights of one :func:`quadawc.sim.lanes.lane_key` are split, in their order, into
+    tasks of at most :data:`LANE_TASK` flights, at least one per worker when there are
+    flights for it (WIDTH at least in each).
     """
     groups: dict = {}
     tasks: list[tuple[list[int], list, bool]] = []
@@ -102,12 +108,14 @@ def _tasks(chunk: list[Scenario], log, lanes: bool) -> list[tuple[list[int], lis
         if key is None:
             tasks.append(([i], [packed], False))  # flown alone, packed once
             continue
-        group = groups.setdefault(key, ([], [], True))
+        group = groups.setdefault(key, ([], []))
         group[0].append(i)
         group[1].append(packed)
-        if len(group[0]) == WIDTH:
-            tasks.append(groups.pop(key))
-    tasks.extend(groups.values())
+    for indices, packed in groups.values():
+        share = -(-len(indices) // workers)  # the flights per worker, rounded up to whole lanes
+        size = min(LANE_TASK, max(WIDTH, -(-share // WIDTH) * WIDTH))
+        for start in range(0, len(indices), size):
+            tasks.append((indices[start:start + size], packed[start:start + size], True))
     return tasks
 
 
@@ -169,7 +177,7 @@ def simulate_batch(
     try:
         for start in range(0, len(scenarios), chunk_size):
             chunk = scenarios[start:start + chunk_size]
-            tasks = _tasks(chunk, log, lanes)
+            tasks = _tasks(chunk, log, lanes, threads)
             done: list[Result | None] = [None] * len(chunk)
             for (indices, _, _), flown in zip(tasks, map(run, tasks) if pool is None else pool.map(run, tasks)):
                 for i, result in zip(indices, flown):

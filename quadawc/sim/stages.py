@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 
 from quadawc._jit import inline_jit, jit
-from quadawc._lanes import all_lanes, where
+from quadawc._lanes import all_lanes, any_lane, where
 from quadawc.control.guidance import attractive_velocity
 from quadawc.control.laws import (attitude_control, desired_attitude_trig, desired_body_rate, filtered_derivative,
                                   thrust_control)
@@ -121,6 +121,7 @@ def reference(first, state, seen_w, filter_state, yaw_trig, q_matrix, vehicle, g
     ----------
     first : bool
         The flight's first step: the differentiators start from the first desired values.
+        (For flights in lanes, a lane mask: the lanes whose flight starts at this step.)
     state : ndarray, shape (12,)
     seen_w : float
         W as the controller sees it (:func:`quadawc.strategies.dispatch.observe`), m/s.
@@ -150,14 +151,14 @@ def reference(first, state, seen_w, filter_state, yaw_trig, q_matrix, vehicle, g
         yaw_trig[1],
         gamma_d,
     )
-    if first:
+    if any_lane(first):  # a select, so that lanes whose flights start at different steps share the call
         for i in range(3):  # element by element: a slice copy compiles Numba's shape-error formatting (~1.5 s)
-            gamma_memory[i] = gamma_d[i]
+            gamma_memory[i] = where(first, gamma_d[i], gamma_memory[i])
     filtered_derivative(gamma_d, gamma_memory, gains.differentiator_gain, step, gamma_d_dot)
     desired_body_rate(q_matrix, (state[6], state[7], state[8]), gamma_d, gamma_d_dot, gains.k_gamma, omega_d)
-    if first:
+    if any_lane(first):
         for i in range(3):
-            omega_memory[i] = omega_d[i]
+            omega_memory[i] = where(first, omega_d[i], omega_memory[i])
     filtered_derivative(omega_d, omega_memory, gains.differentiator_gain, step, omega_d_dot)
 
 
@@ -277,18 +278,21 @@ def terminate(state, distance, clearance, step, max_steps, goal_tolerance):
 
 
 @inline_jit
-def still_running(state, distance, clearance, step, max_steps, goal_tolerance):
+def still_running(state, distance, clearance, step, max_steps, goal_tolerance, ended):
     """Whether :func:`terminate` would surely return RUNNING: no value near any termination (lanes too).
 
     The same tests as :func:`terminate`'s, each the other way round, combined with ``&``,
     so that for flights in lanes (:mod:`quadawc._lanes`) one check covers every lane; where
     it is false, :func:`terminate` decides. Returns a bool, or whether every lane runs.
+    ``ended`` (a bool, or a lane mask) marks lanes whose values no longer matter (their
+    flight has ended): they pass. For lanes, ``step`` is the step of the lane that has
+    flown longest.
     """
     running = math.isfinite(distance) & (clearance > 0.0) & (distance > goal_tolerance)
     running = running & (abs(state[6]) < 0.5 * math.pi) & (abs(state[7]) < 0.5 * math.pi)
     for i in range(STATE_SIZE):
         running = running & math.isfinite(state[i])
-    return all_lanes(running) and step < max_steps
+    return all_lanes(running | ended) and step < max_steps
 
 
 @jit

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadawc import ConstantWind, OneMinusCosineGust, RectangularGust, Sphere, Vehicle, simulate_batch
+from quadawc import ConstantWind, DrydenTurbulence, OneMinusCosineGust, RectangularGust, Sphere, Vehicle, simulate_batch
 from quadawc.model.integrate import shifted_sin_cos
 from quadawc.model.saturation import saturate
 from quadawc.scenario.paper import paper
@@ -197,6 +197,32 @@ def test_flights_that_end_at_different_times_leave_their_lanes_as_alone():
     lanes = _assert_lanes_equal_alone(scenarios)
     assert len(set(lanes[:, 0])) == WIDTH  # four different terminations
     assert len(set(lanes[:, 1])) == WIDTH  # at four different times
+
+
+def test_a_lane_whose_flight_ends_takes_the_next_and_every_flight_equals_its_flight_alone():
+    # Twelve flights in four lanes: flights end at different steps (one at once, most between
+    # two of the wind's blocks of 256 steps), and the next takes the lane, mid-block, with its
+    # own step count, wind, seed and first step.
+    base = paper(2, duration_s=4.0)
+    r = dataclasses.replace
+    turbulence = DrydenTurbulence(intensities_m_s=(1.5, 1.5, 1.0), seed=3)
+    scenarios = [
+        r(base, start_m=(3.9, 0.1, 1.1)),  # next to the goal: reached within a few steps
+        r(base, wind=(ConstantWind((0.0, 0.0, 1e308)),)),  # diverges at once
+        base,  # times out at 4 s
+        r(base, wind=(turbulence,)),  # sampled wind: tabulated from its own first step
+        r(base, wind=(RectangularGust(3.0, (0.0, 1.0, 0.0), 0.5, 1.0), turbulence)),
+        r(base, obstacles=base.obstacles + (Sphere((1.0, 1.5, 2.4), 0.3),)),
+        r(base, wind=(OneMinusCosineGust(2.0, (1.0, 0.0, 0.0), 0.2, 1.0),)),
+        r(base, start_m=(-0.2, 1.9, 3.0)),
+    ]
+    # Strong gusts that start at five times push the vehicle into an obstacle at five times.
+    scenarios[4:4] = [r(base, wind=(RectangularGust(40.0, (0.0, 1.0, 0.0), t0, t0 + 0.5),))
+                      for t0 in (0.3, 0.77, 1.25, 1.9, 2.6)]
+    noisy = r(base.sensor, range_noise_std_m=0.02)
+    scenarios = [r(s, sensor=r(noisy, seed=i)) for i, s in enumerate(scenarios)]
+    lanes = _assert_lanes_equal_alone(scenarios)
+    assert len({row[1] for row in lanes}) >= 9  # flights of many lengths
 
 
 @pytest.mark.parametrize("strategy", ["dynamic", "paper-static-rate", "px4-airmode1", "betaflight"])
