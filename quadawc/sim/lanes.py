@@ -33,6 +33,7 @@ and with summary logging; :func:`lane_key` says whether a scenario can
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 
@@ -358,15 +359,6 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     return step
 
 
-def _frozen(value):
-    """``value`` as a hashable key: arrays by dtype, shape and bytes, tuples element by element."""
-    if isinstance(value, np.ndarray):
-        return value.dtype.str, value.shape, value.tobytes()
-    if isinstance(value, tuple):
-        return type(value).__name__, tuple(_frozen(v) for v in value)
-    return value
-
-
 def lane_key(scenario, packed, logging: bool):
     """What flights must share to fly in one group of lanes, or None if ``scenario`` cannot fly in lanes.
 
@@ -386,7 +378,10 @@ def lane_key(scenario, packed, logging: bool):
     if (numba.config.DISABLE_JIT or logging or not flies_quad_x(scenario)
             or not isinstance(settings.controller, PaperController) or (settings.saturation and motors)):
         return None
-    return _frozen((packed[2], packed[3], packed[4], packed[5], settings._replace(seed=0), packed[10]))
+    # Pickled: equal bytes only for equal types and bits (0.0 and -0.0, 1 and 1.0 differ), which
+    # is what flying as alone asks; and pickle is C code, several times faster than a walk in Python.
+    return pickle.dumps((packed[2], packed[3], packed[4], packed[5], settings._replace(seed=0), packed[10]),
+                        protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def _rows(arrays: list) -> tuple[np.ndarray, np.ndarray]:
