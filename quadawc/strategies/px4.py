@@ -52,6 +52,8 @@ __all__ = [
     "PX4_WORK_SIZE",
     "PX4_UNALLOCATED_OFFSET",
     "UNCHANGED_TOLERANCE",
+    "UNSATURATED_MARGIN",
+    "nothing_to_desaturate",
     "compute_desaturation_gain",
     "minimize_saturation",
     "mix_airmode_disabled",
@@ -444,6 +446,52 @@ def _allocator_inverse_rotors(wrench, vehicle, out):
 allocator_inverse = by_vehicle(_allocator_inverse_quad, _allocator_inverse_rotors)
 
 
+#: Where every rotor's eq. (63) squared speed (and, for airmodes 0 and 1, its speed without
+#: the yaw torque) lies this fraction of w_max^2 inside its bounds, the quad-X's allocator
+#: has nothing to desaturate (``nothing_to_desaturate``); ten times UNCHANGED_TOLERANCE.
+UNSATURATED_MARGIN = 10.0 * UNCHANGED_TOLERANCE
+
+
+@inline_jit
+def _nothing_to_desaturate_quad(wrench, vehicle, airmode, plain, no_yaw_wrench, no_yaw):
+    """Whether the sequential desaturation would change no actuator, so that :func:`px4_allocate` returns ``plain``.
+
+    ``plain`` holds eq. (63)'s squared speeds of ``wrench``. PX4's actuator setpoint is
+    the same M^-1 wrench through the normalised mix, which for the quad-X has no entry
+    that the normalisation zeroes (roll and pitch +-sqrt(2)/2, yaw +-1, thrust -1): it
+    equals ``plain / w_max^2`` up to rounding, far below UNCHANGED_TOLERANCE. If every
+    ``plain[i]`` lies :data:`UNSATURATED_MARGIN` of w_max^2 inside [0, w_max^2], no actuator
+    is saturated, every desaturation gain is zero and the clip changes nothing. Airmodes 0
+    and 1 desaturate roll, pitch and thrust before yaw is mixed in, so their yaw-free
+    speeds (into ``no_yaw``; ``no_yaw_wrench`` a scratch of 4) must lie inside too.
+    """
+    margin = UNSATURATED_MARGIN * vehicle.max_squared_speed
+    for i in range(4):
+        if not (margin <= plain[i] <= vehicle.max_squared_speed - margin):
+            return False
+    if airmode == AIRMODE_ROLL_PITCH_YAW:
+        return True
+    no_yaw_wrench[0] = wrench[0]
+    no_yaw_wrench[1] = wrench[1]
+    no_yaw_wrench[2] = wrench[2]
+    no_yaw_wrench[3] = 0.0
+    squared_speeds_from_wrench(no_yaw_wrench, vehicle, no_yaw)
+    for i in range(4):
+        if not (margin <= no_yaw[i] <= vehicle.max_squared_speed - margin):
+            return False
+    return True
+
+
+@inline_jit
+def _nothing_to_desaturate_rotors(wrench, vehicle, airmode, plain, no_yaw_wrench, no_yaw):
+    """False: a layout's normalised mix may have entries that the normalisation zeroes
+    (below 1e-3), and a failed rotor is left out of it, so its allocator always runs."""
+    return False
+
+
+nothing_to_desaturate = by_vehicle(_nothing_to_desaturate_quad, _nothing_to_desaturate_rotors)
+
+
 @jit
 def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     """Squared propeller speeds for a wrench, by PX4's sequential desaturation.
@@ -458,6 +506,8 @@ def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     agrees with M^-1 wrench, eq. (63), to :data:`UNCHANGED_TOLERANCE` of ``w_max^2`` (the
     allocator changed nothing; the two differ only by rounding), eq. (63)'s value is
     returned exactly, so that an unsaturated flight is the same under every strategy.
+    Where :func:`nothing_to_desaturate` shows that it would change nothing, eq. (63)'s value
+    is returned without building the mix (the same result, at a fraction of the cost).
 
     Parameters
     ----------
@@ -497,6 +547,10 @@ def px4_allocate(wrench, vehicle, airmode, work, out_squared):
     unallocated = work[PX4_UNALLOCATED_OFFSET:PX4_UNALLOCATED_OFFSET + 4]
     plain = work[_PLAIN:_PLAIN + n]
     squared_speeds_from_wrench(wrench, vehicle, plain)
+    if nothing_to_desaturate(wrench, vehicle, airmode, plain, unallocated, direction):  # the result, without the mix
+        for i in range(n):
+            out_squared[i] = plain[i]
+        return finish_allocation(out_squared, plain, w2, wrench, vehicle, unallocated)
 
     # Mix of the normalised actuators: the columns of M^-1 / w_max^2, in PX4's axes; without
     # the rotors that have failed (PX4's CA_FAILURE_MODE: the allocator drops a failed motor).

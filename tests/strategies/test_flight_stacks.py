@@ -457,3 +457,48 @@ def test_compiled_equals_python():
                 allocate(wrench, PARAMS, airmode, make_work(), compiled_out)
                 python(wrench, PARAMS, airmode, make_work(), python_out)
                 np.testing.assert_allclose(compiled_out, python_out, rtol=1e-13, atol=1e-13 * W2)
+
+
+def _px4_in_full(wrench, airmode):
+    """px4_allocate's own code (its Python, calling the compiled parts) with the shortcut off: the mix built,
+    the sequential desaturation run, the setpoint clipped."""
+    import quadawc.strategies.px4 as module
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(module, "nothing_to_desaturate", lambda *args: False)
+        squared = np.zeros(4)
+        unallocated = getattr(px4_allocate, "py_func", px4_allocate)(np.asarray(wrench, dtype=float), PARAMS,
+                                                                    airmode, px4_work(), squared)
+    return squared, np.array(unallocated)
+
+
+# Wrenches of motor thrusts inside, at and past the limits (and their yaw-free parts).
+fractions_around = st.lists(st.floats(-0.3, 1.3), min_size=4, max_size=4)
+
+
+@given(fractions_around, st.sampled_from([0, 1, 2]))
+@settings(max_examples=300, deadline=None)
+def test_px4_skips_the_mix_only_where_it_would_change_nothing(fractions, airmode):
+    # The quad-X's shortcut (eq. (63)'s speeds where nothing saturates) against the whole
+    # allocator: the same bits, squared speeds and unallocated wrench.
+    wrench = wrench_of(fractions)
+    full = _px4_in_full(wrench, airmode)
+    fast = px4(wrench, airmode)
+    np.testing.assert_array_equal(fast[0], full[0])
+    np.testing.assert_array_equal(fast[1], full[1])
+
+
+def test_px4_shortcut_is_taken_inside_and_not_past_the_limits():
+    from quadawc.strategies.px4 import nothing_to_desaturate
+
+    inside = wrench_of([0.4, 0.5, 0.45, 0.55])
+    plain = squared_speeds_from_wrench(inside, PARAMS, np.zeros(4))
+    assert all(nothing_to_desaturate(inside, PARAMS, mode, plain, np.zeros(4), np.zeros(4)) for mode in (0, 1, 2))
+    # A rotor at w_max^2 exactly, and one whose yaw-free speed is past it (modes 0 and 1 only).
+    at_limit = wrench_of([1.0, 0.5, 0.5, 0.5])
+    plain = squared_speeds_from_wrench(at_limit, PARAMS, np.zeros(4))
+    assert not any(nothing_to_desaturate(at_limit, PARAMS, mode, plain, np.zeros(4), np.zeros(4)) for mode in (0, 1, 2))
+    yaw_heavy = wrench_of([0.99, 0.99, 0.5, 0.99])
+    plain = squared_speeds_from_wrench(yaw_heavy, PARAMS, np.zeros(4))
+    assert [nothing_to_desaturate(yaw_heavy, PARAMS, mode, plain, np.zeros(4), np.zeros(4)) for mode in (0, 1, 2)] == [
+        False, False, True]
