@@ -18,7 +18,8 @@ For each repeat, each tree in turn (the order alternates from one repeat to the 
 * ``paper``: the whole ``python -m quadawc.cli paper --out X`` (process wall time),
   cold (empty cache) then warm (the same cache);
 * ``phases``: ``quadawc paper`` in one process with each phase timed (imports, each
-  flight, the figures and files, the view page), cold then warm.
+  flight, the figures and files with the view page, which a forked process draws
+  meanwhile), cold then warm.
 
 Prints Markdown tables of medians and ranges.
 """
@@ -69,7 +70,6 @@ import json, sys, time
 t0 = time.perf_counter()
 import quadawc.cli as cli
 import quadawc.analysis.reproduce as reproduce
-import quadawc.plots.commands as commands
 timings = {"import": time.perf_counter() - t0}
 
 def timed(module, name, label):
@@ -84,8 +84,8 @@ def timed(module, name, label):
     setattr(module, name, wrapper)
 
 timed(reproduce, "simulate", "flight")
-timed(reproduce, "write_paper_outputs", "figures and files")
-timed(commands, "write_paper_views", "view page")
+timed(reproduce, "write_paper_outputs", "figures, files and view page")  # the page in a forked process:
+# what is sent there is pickled, so it cannot be wrapped here
 start = time.perf_counter()
 sys.stdout = open("/dev/null", "w")
 cli.main(["paper", "--out", sys.argv[1]])
