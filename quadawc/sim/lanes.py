@@ -19,11 +19,12 @@ So a flight in lanes equals the same flight alone bit for bit (the tests fly bot
 flight that ends leaves its lane: its results are taken at its last step, as the single
 kernel takes them, and the lane's later values are never read again. The next flight of
 the group takes the lane at the next step that is a multiple of the sensor's and the
-guidance's periods (50 control steps in the paper's scenario), so every lane still senses
-and guides at the same steps; each lane counts its own steps (its time, its wind, its
-first step, its step limit), and its workspace starts as
-:func:`quadawc.sim.kernel.new_workspace` makes it. The group flies until its last flight
-ends.
+guidance's periods (50 steps in the paper's scenario), so that the lanes scan and guide
+together, or at the next step where that period is longer than :data:`ALIGN_STEPS`. Each
+lane counts its own steps: its time, its wind, its first step, its step limit, and the
+steps at which it scans and guides (a lane that does not guide at a step keeps its
+velocity command); its workspace starts as :func:`quadawc.sim.kernel.new_workspace` makes
+it. The group flies until its last flight ends.
 
 Lanes fly the paper's controller on the quad-X with all rotors, without motor dynamics
 and with summary logging; :func:`lane_key` says whether a scenario can
@@ -61,6 +62,11 @@ def _lane_tuple(values, index):
     return lane(values[0], index), lane(values[1], index), lane(values[2], index), lane(values[3], index)
 
 
+#: The longest wait, in control steps, for a free lane to take its flight in step with the
+#: other lanes' scans and guidance (:func:`fly_lanes`).
+ALIGN_STEPS = 128
+
+
 @inline_jit
 def _lanes_of(values):
     """A lane mask from a float array of shape (1, WIDTH): the lanes holding more than 0.5."""
@@ -73,9 +79,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     """Fly n flights, :data:`~quadawc._lanes.WIDTH` at a time in lockstep, to their terminations (see the module).
 
     The flights take the lanes in their order; a lane whose flight ends takes the next
-    flight at the next step that is a multiple of both the sensor's and the guidance's
-    periods (so that every lane senses and guides at the same steps), and idles once none
-    is left.
+    flight (within :data:`ALIGN_STEPS` steps, see the module), and idles once none is left.
 
     Parameters
     ----------
@@ -106,11 +110,16 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     substep = h / settings.substeps
     n_rays = directions.shape[1]
     n_flights = initial.shape[1]
-    a, b = settings.sensor_every, settings.guidance_every  # refills at multiples of their least common multiple
+    hover = math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed))
+    # A free lane waits for a step that is a multiple of both the sensor's and the guidance's
+    # periods, where their least common multiple is short: the lanes then scan and guide at
+    # the same steps (the guidance one call for all). Else it takes its flight at once.
+    a, b = settings.sensor_every, settings.guidance_every
     while b != 0:
         a, b = b, a % b
     refill_every = settings.sensor_every // a * settings.guidance_every
-    hover = math.sqrt(min(hover_squared_speed(vehicle), vehicle.max_squared_speed))
+    if refill_every > ALIGN_STEPS:
+        refill_every = 1
     # The workspace of quadawc.sim.kernel.Workspace, each float a lane array; what runs lane by lane has its own.
     state_a = np.zeros((12, WIDTH))
     position_a = np.zeros((3, WIDTH))
@@ -153,6 +162,10 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     termination = np.full(WIDTH, RUNNING + 1, dtype=np.int64)  # any code but RUNNING: no flight yet
     flight = np.full(WIDTH, -1, dtype=np.int64)  # the flight in each lane
     start = np.zeros(WIDTH, dtype=np.int64)  # the step at which it took the lane
+    next_scan = np.zeros(WIDTH, dtype=np.int64)  # the steps at which each lane next scans, and next guides
+    next_guide = np.zeros(WIDTH, dtype=np.int64)
+    guiding = np.zeros(WIDTH, dtype=np.bool_)  # the lanes that guide at this step
+    kept = np.empty((2, 3, WIDTH))  # the attractive and commanded velocities of the lanes that do not
     state, position, rotation, q_matrix = view(state_a), view(position_a), view(rotation_a), view(q_matrix_a)
     velocities, filter_state, filter_scratch = view(velocities_a), view(filter_state_a), view(filter_scratch_a)
     desired, derivative_memory, torques = view(desired_a), view(derivative_memory_a), view(torques_a)
@@ -174,15 +187,17 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     queued = 0  # the next flight to take a lane
     oldest = 0  # the step at which the longest-flying lane's flight started
     starting = False  # whether some lane flies its flight's first step
+    soonest = 0  # the next step at which some lane scans or guides
     step = 0
     while running > 0 or queued < n_flights:
-        if step % refill_every == 0 and running < WIDTH and queued < n_flights:
+        if running < WIDTH and queued < n_flights and step % refill_every == 0:
             for i in range(WIDTH):  # a free lane takes the next flight, its workspace as new_workspace makes it
                 if termination[i] == RUNNING or queued == n_flights:
                     continue
                 k = queued
                 queued += 1
                 flight[i], start[i], termination[i] = k, step, RUNNING
+                next_scan[i], next_guide[i] = step, step  # its step 0 scans and guides
                 running += 1
                 for r in range(12):
                     state_a[r, i] = initial[r, k]
@@ -220,6 +235,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                 if termination[i] == RUNNING:
                     oldest = min(oldest, start[i])
             starting = True
+            soonest = step
         if shared_world:  # one world: every lane's clearance at once
             gap = clearance(state, shared, settings.ground_z, vehicle.radius)
         else:
@@ -231,27 +247,46 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                                                       vehicle.radius))
         trig = pose(state, rotation, q_matrix)
         tilt = trig[1] * trig[3]  # c_phi c_theta
-        if step % settings.sensor_every == 0 or step % settings.guidance_every == 0:
+        if step >= soonest:  # some lane scans or guides at its own step count, as alone
+            any_guiding = False
+            soonest = step + settings.sensor_every + settings.guidance_every
             for i in range(WIDTH):
+                guiding[i] = False
                 if termination[i] != RUNNING:
                     continue
-                for r in range(3):
-                    position_one[r] = position_a[r, i]
-                    for c in range(3):
-                        rotation_one[r, c] = rotation_a[r, c, i]
-                if step % settings.sensor_every == 0:
+                scans, guides = next_scan[i] == step, next_guide[i] == step
+                if scans or guides:
+                    for r in range(3):
+                        position_one[r] = position_a[r, i]
+                        for c in range(3):
+                            rotation_one[r, c] = rotation_a[r, c, i]
+                if scans:
                     k = flight[i]
                     n_points[i] = scan(position_one, rotation_one, directions, settings.rays_per_azimuth,
                                        settings.sensor_range, settings.noise_std,
                                        worlds[world_rows[k]:world_rows[k + 1]], rng[i], scan_work, scan_body)
                     sense(n_points[i], scan_body, position_one, rotation_one, points[i])
-                if step % settings.guidance_every == 0:
+                    next_scan[i] += settings.sensor_every
+                if guides:
                     repulsive_velocity(points[i], n_points[i], position_one, rotation_one, guidance,
                                        repulsive_one)  # eq. (55)
                     for r in range(3):
                         velocities_a[0, r, i] = repulsive_one[r]
-            if step % settings.guidance_every == 0:
+                    next_guide[i] += settings.guidance_every
+                    guiding[i] = any_guiding = True
+                soonest = min(soonest, min(next_scan[i], next_guide[i]))
+            if any_guiding:  # eq. (52) in lanes; the lanes that do not guide now keep their command
+                for i in range(WIDTH):
+                    if not guiding[i]:
+                        for r in range(3):
+                            kept[0, r, i] = velocities_a[1, r, i]
+                            kept[1, r, i] = velocities_a[2, r, i]
                 guide(repulsive, position, goal, guidance, attractive, commanded_velocity)
+                for i in range(WIDTH):
+                    if not guiding[i]:
+                        for r in range(3):
+                            velocities_a[1, r, i] = kept[0, r, i]
+                            velocities_a[2, r, i] = kept[1, r, i]
         x_aw = (x_aw_v[0], x_aw_v[1], x_aw_v[2], x_aw_v[3])
         seen_w, seen_rates = observe(strategy, state, x_aw)
         first = _lanes_of(first_a)

@@ -199,12 +199,16 @@ def test_flights_that_end_at_different_times_leave_their_lanes_as_alone():
     assert len(set(lanes[:, 1])) == WIDTH  # at four different times
 
 
-def test_a_lane_whose_flight_ends_takes_the_next_and_every_flight_equals_its_flight_alone():
+@pytest.mark.parametrize("rates_hz", [(20.0, 100.0), (8.0, 125.0)])
+def test_a_lane_whose_flight_ends_takes_the_next_and_every_flight_equals_its_flight_alone(rates_hz):
     # Twelve flights in four lanes: flights end at different steps (one at once, most between
     # two of the wind's blocks of 256 steps), and the next takes the lane, mid-block, with its
-    # own step count, wind, seed and first step.
-    base = paper(2, duration_s=4.0)
+    # own step count, wind, seed, first step, and scans and guidance at its own steps: at the
+    # paper's rates (periods of 50 and 10 steps) in step with the other lanes, at periods of
+    # 125 and 8 steps (1000 in common) at the next step, out of step.
     r = dataclasses.replace
+    base = paper(2, duration_s=4.0)
+    base = r(base, sensor=r(base.sensor, rate_hz=rates_hz[0]), guidance=r(base.guidance, rate_hz=rates_hz[1]))
     turbulence = DrydenTurbulence(intensities_m_s=(1.5, 1.5, 1.0), seed=3)
     scenarios = [
         r(base, start_m=(3.9, 0.1, 1.1)),  # next to the goal: reached within a few steps
