@@ -5,11 +5,15 @@ from __future__ import annotations
 from quadawc._jit import inline_jit
 from quadawc.model.saturation import rotor_limit, wrench_from_squared_speeds
 
-__all__ = ["UNCHANGED_TOLERANCE", "finish_allocation"]
+__all__ = ["UNCHANGED_TOLERANCE", "UNSATURATED_MARGIN", "finish_allocation"]
 
 # Where an allocator's result and eq. (63) agree to this fraction of w_max^2 (rounding: the
 # allocator changed nothing), eq. (63)'s value is returned bit for bit.
 UNCHANGED_TOLERANCE = 1e-13
+# Where every rotor's eq. (63) squared speed lies this fraction of w_max^2 inside its bounds
+# (ten times UNCHANGED_TOLERANCE), an allocator that only desaturates has nothing to change:
+# the quad-X's allocators then return eq. (63)'s value without building their mixes.
+UNSATURATED_MARGIN = 10.0 * UNCHANGED_TOLERANCE
 
 
 @inline_jit

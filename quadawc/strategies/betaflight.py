@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadawc._jit import jit
+from quadawc._jit import inline_jit, jit
 from quadawc.model.saturation import saturate, squared_speeds_from_wrench
-from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, finish_allocation
+from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation
 
 __all__ = [
     "MIXER_THROTTLE",
@@ -42,6 +42,8 @@ __all__ = [
     "BETAFLIGHT_WORK_SIZE",
     "BETAFLIGHT_UNALLOCATED_OFFSET",
     "UNCHANGED_TOLERANCE",
+    "UNSATURATED_MARGIN",
+    "nothing_to_normalise",
     "scale_range",
     "apply_mixer_adjustment",
     "apply_mix_to_motors",
@@ -202,6 +204,29 @@ def mix_table(mixer, roll, pitch, yaw, throttle, airmode, pid_sum_limit, pid_sum
     return throttle
 
 
+@inline_jit
+def nothing_to_normalise(vehicle, airmode, plain):
+    """Whether :func:`mix_table` with airmode would change no motor, so that :func:`betaflight_allocate` returns ``plain``.
+
+    ``plain`` holds eq. (63)'s squared speeds of the wrench. Betaflight's motor outputs
+    are the same M^-1 wrench through its mixer, scaled to coefficients of +-1: equal to
+    ``plain / w_max^2`` up to rounding, far below UNCHANGED_TOLERANCE. Where every
+    ``plain[i]`` lies :data:`UNSATURATED_MARGIN` of w_max^2 inside [0, w_max^2], the
+    throttle lies inside [0, 1], roll, pitch and yaw inside their limit 0.5 (one motor
+    pair at full, the other off), the mix's range below 1, and with airmode neither the
+    mix's normalisation (a factor of exactly 1) nor the throttle's constraint nor the
+    motors' clip changes anything. Without airmode, a throttle below 0.5 scales the mix:
+    False then.
+    """
+    if not airmode:
+        return False
+    margin = UNSATURATED_MARGIN * vehicle.max_squared_speed
+    for i in range(4):
+        if not (margin <= plain[i] <= vehicle.max_squared_speed - margin):
+            return False
+    return True
+
+
 @jit
 def betaflight_allocate(wrench, vehicle, airmode, work, out_squared):
     """Squared propeller speeds for a wrench, by Betaflight's mixer.
@@ -214,7 +239,8 @@ def betaflight_allocate(wrench, vehicle, airmode, work, out_squared):
     runs with the PID sum limit 0.5 on all three axes (one motor pair at full, the other
     off: the largest torque the propellers can give), and ``q = u w_max^2``. Where that
     agrees with M^-1 wrench, eq. (63), to :data:`UNCHANGED_TOLERANCE` of ``w_max^2``,
-    eq. (63)'s value is returned exactly.
+    eq. (63)'s value is returned exactly; where :func:`nothing_to_normalise` shows that it
+    would, without building the mixer (the same result, at a fraction of the cost).
 
     Parameters
     ----------
@@ -243,6 +269,10 @@ def betaflight_allocate(wrench, vehicle, airmode, work, out_squared):
     unallocated = rows[_UNALLOCATED_ROW]
     plain = rows[_PLAIN_ROW]
     squared_speeds_from_wrench(wrench, vehicle, plain)
+    if nothing_to_normalise(vehicle, airmode, plain):  # the result, without the mixer
+        for i in range(4):
+            out_squared[i] = plain[i]
+        return finish_allocation(out_squared, plain, w2, wrench, vehicle, unallocated)
 
     # Wrench [T, tau1, tau2, tau3] and motorMixer_t [throttle, roll, pitch, yaw] share
     # their order; the commands wait in the unallocated row until the mix is built.

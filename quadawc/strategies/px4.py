@@ -35,7 +35,7 @@ import numpy as np
 from quadawc._jit import by_vehicle, inline_jit, jit
 from quadawc.model.rotors import MAX_ROTORS
 from quadawc.model.saturation import rotor_limit, rotor_slots, squared_speeds_from_wrench
-from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, finish_allocation
+from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation
 
 __all__ = [
     "ROLL",
@@ -444,12 +444,6 @@ def _allocator_inverse_rotors(wrench, vehicle, out):
 
 
 allocator_inverse = by_vehicle(_allocator_inverse_quad, _allocator_inverse_rotors)
-
-
-#: Where every rotor's eq. (63) squared speed (and, for airmodes 0 and 1, its speed without
-#: the yaw torque) lies this fraction of w_max^2 inside its bounds, the quad-X's allocator
-#: has nothing to desaturate (``nothing_to_desaturate``); ten times UNCHANGED_TOLERANCE.
-UNSATURATED_MARGIN = 10.0 * UNCHANGED_TOLERANCE
 
 
 @inline_jit

@@ -359,7 +359,8 @@ def test_betaflight_pid_sum_limits():
 
 def test_betaflight_wrapper_builds_the_quad_x_mixer():
     work = betaflight_work()
-    betaflight_allocate(wrench_of([0.5] * 4), PARAMS, True, work, np.zeros(4))
+    # A saturating wrench: where nothing saturates the wrapper returns eq. (63) without the mixer.
+    betaflight_allocate(wrench_of([1.2, 0.5, 0.5, 0.5]), PARAMS, True, work, np.zeros(4))
     mixer = work[0:16].reshape(4, 4)  # rows 0-3 of the work array: one row per motor
     np.testing.assert_array_equal(mixer, np.column_stack([np.ones(4), ROLL_SIGNS, PITCH_SIGNS, YAW_SIGNS]))
 
@@ -502,3 +503,35 @@ def test_px4_shortcut_is_taken_inside_and_not_past_the_limits():
     plain = squared_speeds_from_wrench(yaw_heavy, PARAMS, np.zeros(4))
     assert [nothing_to_desaturate(yaw_heavy, PARAMS, mode, plain, np.zeros(4), np.zeros(4)) for mode in (0, 1, 2)] == [
         False, False, True]
+
+
+def _betaflight_in_full(wrench, airmode):
+    """betaflight_allocate's own code (its Python, calling the compiled parts) with the shortcut off."""
+    import quadawc.strategies.betaflight as module
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(module, "nothing_to_normalise", lambda *args: False)
+        squared = np.zeros(4)
+        unallocated = getattr(betaflight_allocate, "py_func", betaflight_allocate)(
+            np.asarray(wrench, dtype=float), PARAMS, airmode, betaflight_work(), squared)
+    return squared, np.array(unallocated)
+
+
+@given(fractions_around, st.sampled_from([True, False]))
+@settings(max_examples=300, deadline=None)
+def test_betaflight_skips_the_mixer_only_where_it_would_change_nothing(fractions, airmode):
+    wrench = wrench_of(fractions)
+    full = _betaflight_in_full(wrench, airmode)
+    fast = betaflight(wrench, airmode)
+    np.testing.assert_array_equal(fast[0], full[0])
+    np.testing.assert_array_equal(fast[1], full[1])
+
+
+def test_betaflight_shortcut_needs_airmode_and_room():
+    from quadawc.strategies.betaflight import nothing_to_normalise
+
+    plain = squared_speeds_from_wrench(wrench_of([0.1, 0.2, 0.15, 0.1]), PARAMS, np.zeros(4))
+    assert nothing_to_normalise(PARAMS, True, plain)
+    assert not nothing_to_normalise(PARAMS, False, plain)  # low throttle without airmode: the mix is scaled
+    assert not nothing_to_normalise(PARAMS, True, squared_speeds_from_wrench(wrench_of([0.0, 0.2, 0.2, 0.2]),
+                                                                             PARAMS, np.zeros(4)))
