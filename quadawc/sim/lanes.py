@@ -114,12 +114,14 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
     # A free lane waits for a step that is a multiple of both the sensor's and the guidance's
     # periods, where their least common multiple is short: the lanes then scan and guide at
     # the same steps (the guidance one call for all). Else it takes its flight at once.
-    a, b = settings.sensor_every, settings.guidance_every
-    while b != 0:
-        a, b = b, a % b
-    refill_every = settings.sensor_every // a * settings.guidance_every
-    if refill_every > ALIGN_STEPS:
-        refill_every = 1
+    refill_every = 1
+    if settings.sensor_every <= ALIGN_STEPS and settings.guidance_every <= ALIGN_STEPS:  # (no overflow below)
+        a, b = settings.sensor_every, settings.guidance_every
+        while b != 0:
+            a, b = b, a % b
+        refill_every = settings.sensor_every // a * settings.guidance_every
+        if refill_every > ALIGN_STEPS:
+            refill_every = 1
     # The workspace of quadawc.sim.kernel.Workspace, each float a lane array; what runs lane by lane has its own.
     state_a = np.zeros((12, WIDTH))
     position_a = np.zeros((3, WIDTH))

@@ -199,13 +199,13 @@ def test_flights_that_end_at_different_times_leave_their_lanes_as_alone():
     assert len(set(lanes[:, 1])) == WIDTH  # at four different times
 
 
-@pytest.mark.parametrize("rates_hz", [(20.0, 100.0), (8.0, 125.0)])
+@pytest.mark.parametrize("rates_hz", [(20.0, 100.0), (8.0, 125.0), (0.5, 100.0)])
 def test_a_lane_whose_flight_ends_takes_the_next_and_every_flight_equals_its_flight_alone(rates_hz):
     # Twelve flights in four lanes: flights end at different steps (one at once, most between
     # two of the wind's blocks of 256 steps), and the next takes the lane, mid-block, with its
     # own step count, wind, seed, first step, and scans and guidance at its own steps: at the
     # paper's rates (periods of 50 and 10 steps) in step with the other lanes, at periods of
-    # 125 and 8 steps (1000 in common) at the next step, out of step.
+    # 125 and 8 steps (1000 in common) or 2000 and 10 at the next step, out of step.
     r = dataclasses.replace
     base = paper(2, duration_s=4.0)
     base = r(base, sensor=r(base.sensor, rate_hz=rates_hz[0]), guidance=r(base.guidance, rate_hz=rates_hz[1]))
