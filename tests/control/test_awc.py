@@ -2,7 +2,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadawc import Vehicle
@@ -39,16 +39,29 @@ def residual(vehicle, nominal, gains, awc):
 nominal_values = st.tuples(st.floats(0, 25), st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(-0.1, 0.1))
 
 
+def accepted_residual(vehicle, gains):
+    """The largest residual (N, N m) that the solver's region tolerance admits.
+
+    The solver accepts a region where every squared speed agrees with it to 1e-9 w_max^2
+    (its docstring): a speed within that of a bound may be taken as clipped or not, which
+    leaves at most K M times that tolerance in each channel, plus rounding.
+    """
+    tolerance = 1e-9 * vehicle.max_propeller_speed_rad_s**2
+    return 1.01 * max(gains) * np.abs(vehicle.mixer).sum(axis=1).max() * tolerance + 1e-12
+
+
 @given(nominal_values, st.sampled_from([(1.0, 7.0, 7.0, 7.0), (7.0, 1.0, 1.0, 1.0), (2.0, 2.0, 2.0, 2.0),
                                         (0.5, 3.0, 1.0, 10.0)]))
+@example((0.0, 1e-09, 1e-09, 0.0), (1.0, 7.0, 7.0, 7.0))  # every speed within the tolerance of 0: 2.4e-9 N left
 @settings(max_examples=150, deadline=None)
 def test_loop_solution_matches_brute_force(values, gains):
     vehicle = Vehicle()
     nominal = np.array(values)
     awc = np.empty(4)
     reported = solve_static_awc(nominal, np.array(gains), vehicle.params(), awc)
-    assert reported < 1e-9
-    assert residual(vehicle, nominal, gains, awc) < 1e-9
+    bound = accepted_residual(vehicle, gains)
+    assert reported < bound
+    assert residual(vehicle, nominal, gains, awc) < bound
     solutions = brute_force_solutions(vehicle, nominal, gains)
     # Positive gains: exactly one solution (distinct regions can share boundary points).
     assert solutions
