@@ -5,7 +5,7 @@ from __future__ import annotations
 from quadawc._jit import inline_jit
 from quadawc.model.saturation import rotor_limit, wrench_from_squared_speeds
 
-__all__ = ["UNCHANGED_TOLERANCE", "UNSATURATED_MARGIN", "finish_allocation"]
+__all__ = ["UNCHANGED_TOLERANCE", "UNSATURATED_MARGIN", "well_inside", "finish_allocation"]
 
 # Where an allocator's result and eq. (63) agree to this fraction of w_max^2 (rounding: the
 # allocator changed nothing), eq. (63)'s value is returned bit for bit.
@@ -14,6 +14,16 @@ UNCHANGED_TOLERANCE = 1e-13
 # (ten times UNCHANGED_TOLERANCE), an allocator that only desaturates has nothing to change:
 # the quad-X's allocators then return eq. (63)'s value without building their mixes.
 UNSATURATED_MARGIN = 10.0 * UNCHANGED_TOLERANCE
+
+
+@inline_jit
+def well_inside(squared, vehicle):
+    """Whether the quad-X's four squared speeds all lie :data:`UNSATURATED_MARGIN` of w_max^2 inside [0, w_max^2]."""
+    margin = UNSATURATED_MARGIN * vehicle.max_squared_speed
+    for i in range(4):
+        if not (margin <= squared[i] <= vehicle.max_squared_speed - margin):
+            return False
+    return True
 
 
 @inline_jit

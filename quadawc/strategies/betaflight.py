@@ -30,7 +30,7 @@ import numpy as np
 
 from quadawc._jit import inline_jit, jit
 from quadawc.model.saturation import saturate, squared_speeds_from_wrench
-from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation
+from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation, well_inside
 
 __all__ = [
     "MIXER_THROTTLE",
@@ -218,13 +218,7 @@ def nothing_to_normalise(vehicle, airmode, plain):
     motors' clip changes anything. Without airmode, a throttle below 0.5 scales the mix:
     False then.
     """
-    if not airmode:
-        return False
-    margin = UNSATURATED_MARGIN * vehicle.max_squared_speed
-    for i in range(4):
-        if not (margin <= plain[i] <= vehicle.max_squared_speed - margin):
-            return False
-    return True
+    return bool(airmode) and well_inside(plain, vehicle)
 
 
 @jit

@@ -35,7 +35,7 @@ import numpy as np
 from quadawc._jit import by_vehicle, inline_jit, jit
 from quadawc.model.rotors import MAX_ROTORS
 from quadawc.model.saturation import rotor_limit, rotor_slots, squared_speeds_from_wrench
-from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation
+from quadawc.strategies._allocation import UNCHANGED_TOLERANCE, UNSATURATED_MARGIN, finish_allocation, well_inside
 
 __all__ = [
     "ROLL",
@@ -459,10 +459,8 @@ def _nothing_to_desaturate_quad(wrench, vehicle, airmode, plain, no_yaw_wrench, 
     and 1 desaturate roll, pitch and thrust before yaw is mixed in, so their yaw-free
     speeds (into ``no_yaw``; ``no_yaw_wrench`` a scratch of 4) must lie inside too.
     """
-    margin = UNSATURATED_MARGIN * vehicle.max_squared_speed
-    for i in range(4):
-        if not (margin <= plain[i] <= vehicle.max_squared_speed - margin):
-            return False
+    if not well_inside(plain, vehicle):
+        return False
     if airmode == AIRMODE_ROLL_PITCH_YAW:
         return True
     no_yaw_wrench[0] = wrench[0]
@@ -470,10 +468,7 @@ def _nothing_to_desaturate_quad(wrench, vehicle, airmode, plain, no_yaw_wrench, 
     no_yaw_wrench[2] = wrench[2]
     no_yaw_wrench[3] = 0.0
     squared_speeds_from_wrench(no_yaw_wrench, vehicle, no_yaw)
-    for i in range(4):
-        if not (margin <= no_yaw[i] <= vehicle.max_squared_speed - margin):
-            return False
-    return True
+    return well_inside(no_yaw, vehicle)
 
 
 @inline_jit

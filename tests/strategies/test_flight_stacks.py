@@ -460,17 +460,23 @@ def test_compiled_equals_python():
                 np.testing.assert_allclose(compiled_out, python_out, rtol=1e-13, atol=1e-13 * W2)
 
 
-def _px4_in_full(wrench, airmode):
-    """px4_allocate's own code (its Python, calling the compiled parts) with the shortcut off: the mix built,
-    the sequential desaturation run, the setpoint clipped."""
-    import quadawc.strategies.px4 as module
+def assert_shortcut_is_the_full_path(allocate, shortcut, make_work, fractions, airmode):
+    """``allocate`` (compiled, its shortcut on) against its own code with the shortcut, the module's
+    function ``shortcut``, off (its Python, calling the compiled parts: the mix built, the
+    desaturation or normalisation run, the setpoint clipped): the same bits, squared speeds
+    and unallocated wrench."""
+    import sys
 
+    wrench = wrench_of(fractions)
+    fast_squared = np.zeros(4)
+    fast_unallocated = np.array(allocate(wrench, PARAMS, airmode, make_work(), fast_squared))
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(module, "nothing_to_desaturate", lambda *args: False)
-        squared = np.zeros(4)
-        unallocated = getattr(px4_allocate, "py_func", px4_allocate)(np.asarray(wrench, dtype=float), PARAMS,
-                                                                    airmode, px4_work(), squared)
-    return squared, np.array(unallocated)
+        patch.setattr(sys.modules[allocate.__module__], shortcut, lambda *args: False)
+        full_squared = np.zeros(4)
+        full_unallocated = np.array(getattr(allocate, "py_func", allocate)(wrench, PARAMS, airmode, make_work(),
+                                                                           full_squared))
+    np.testing.assert_array_equal(fast_squared, full_squared)
+    np.testing.assert_array_equal(fast_unallocated, full_unallocated)
 
 
 # Wrenches of motor thrusts inside, at and past the limits (and their yaw-free parts).
@@ -480,13 +486,8 @@ fractions_around = st.lists(st.floats(-0.3, 1.3), min_size=4, max_size=4)
 @given(fractions_around, st.sampled_from([0, 1, 2]))
 @settings(max_examples=300, deadline=None)
 def test_px4_skips_the_mix_only_where_it_would_change_nothing(fractions, airmode):
-    # The quad-X's shortcut (eq. (63)'s speeds where nothing saturates) against the whole
-    # allocator: the same bits, squared speeds and unallocated wrench.
-    wrench = wrench_of(fractions)
-    full = _px4_in_full(wrench, airmode)
-    fast = px4(wrench, airmode)
-    np.testing.assert_array_equal(fast[0], full[0])
-    np.testing.assert_array_equal(fast[1], full[1])
+    # The quad-X's shortcut (eq. (63)'s speeds where nothing saturates) against the whole allocator.
+    assert_shortcut_is_the_full_path(px4_allocate, "nothing_to_desaturate", px4_work, fractions, airmode)
 
 
 def test_px4_shortcut_is_taken_inside_and_not_past_the_limits():
@@ -505,26 +506,10 @@ def test_px4_shortcut_is_taken_inside_and_not_past_the_limits():
         False, False, True]
 
 
-def _betaflight_in_full(wrench, airmode):
-    """betaflight_allocate's own code (its Python, calling the compiled parts) with the shortcut off."""
-    import quadawc.strategies.betaflight as module
-
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(module, "nothing_to_normalise", lambda *args: False)
-        squared = np.zeros(4)
-        unallocated = getattr(betaflight_allocate, "py_func", betaflight_allocate)(
-            np.asarray(wrench, dtype=float), PARAMS, airmode, betaflight_work(), squared)
-    return squared, np.array(unallocated)
-
-
 @given(fractions_around, st.sampled_from([True, False]))
 @settings(max_examples=300, deadline=None)
 def test_betaflight_skips_the_mixer_only_where_it_would_change_nothing(fractions, airmode):
-    wrench = wrench_of(fractions)
-    full = _betaflight_in_full(wrench, airmode)
-    fast = betaflight(wrench, airmode)
-    np.testing.assert_array_equal(fast[0], full[0])
-    np.testing.assert_array_equal(fast[1], full[1])
+    assert_shortcut_is_the_full_path(betaflight_allocate, "nothing_to_normalise", betaflight_work, fractions, airmode)
 
 
 def test_betaflight_shortcut_needs_airmode_and_room():
