@@ -68,6 +68,30 @@ ALIGN_STEPS = 128
 
 
 @inline_jit
+def _lane_wind(own_step, first_row, h, substeps, table, series, scratch, wind_block, i):
+    """Lane ``i``'s wind, tabulated from its flight's own step ``own_step``, into rows ``first_row``.. of ``wind_block``.
+
+    :func:`quadawc.model.wind.tabulate_wind` gives each row from the flight's own step and
+    substep alone, so a block tabulated from any first step holds the bits that the flight
+    alone tabulates for those steps.
+    """
+    tabulate_wind(own_step, h, substeps, table, series, scratch)
+    for r in range(first_row, scratch.shape[0]):
+        for c in range(3):
+            wind_block[r, c, i] = scratch[r - first_row, c]
+
+
+@inline_jit
+def _oldest(termination, start, step):
+    """The step at which the longest-flying lane's flight started (``step`` if no lane flies)."""
+    oldest = step
+    for i in range(WIDTH):
+        if termination[i] == RUNNING:
+            oldest = min(oldest, start[i])
+    return oldest
+
+
+@inline_jit
 def _lanes_of(values):
     """A lane mask from a float array of shape (1, WIDTH): the lanes holding more than 0.5."""
     return view(values)[0] > 0.5
@@ -227,15 +251,9 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                 path_length = with_lane(path_length, i, 0.0)
                 block_row = (step % WIND_BLOCK) * settings.substeps
                 if block_row > 0:  # the wind for the rest of this block (the block's start tabulates it else)
-                    tabulate_wind(0, h, settings.substeps, wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
-                                  wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch)
-                    for r in range(block_row, wind_scratch.shape[0]):
-                        for c in range(3):
-                            wind_block_a[r, c, i] = wind_scratch[r - block_row, c]
-            oldest = step
-            for i in range(WIDTH):
-                if termination[i] == RUNNING:
-                    oldest = min(oldest, start[i])
+                    _lane_wind(0, block_row, h, settings.substeps, wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
+                               wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch, wind_block_a, i)
+            oldest = _oldest(termination, start, step)
             starting = True
             soonest = step
         if shared_world:  # one world: every lane's clearance at once
@@ -337,12 +355,9 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                 if termination[i] != RUNNING:
                     continue
                 k = flight[i]
-                tabulate_wind(step - start[i], h, settings.substeps,
-                              wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
-                              wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch)
-                for r in range(wind_scratch.shape[0]):
-                    for c in range(3):
-                        wind_block_a[r, c, i] = wind_scratch[r, c]
+                _lane_wind(step - start[i], 0, h, settings.substeps,
+                           wind_tables[wind_table_rows[k]:wind_table_rows[k + 1]],
+                           wind_series[wind_series_rows[k]:wind_series_rows[k + 1]], wind_scratch, wind_block_a, i)
         distance = math.sqrt((state[0] - goal[0]) ** 2 + (state[1] - goal[1]) ** 2 + (state[2] - goal[2]) ** 2)
         measure(metrics, settings.saturation, nominal_squared, squared_cmd, squared_now, vehicle, residual, gap,
                 rotation[2, 2])
@@ -369,10 +384,7 @@ def fly_lanes(initial, destination, vehicle, gains, guidance, directions, worlds
                     results[flight[i], m] = one[m]
             if running == 0 and queued == n_flights:
                 break
-            oldest = step
-            for i in range(WIDTH):
-                if termination[i] == RUNNING:
-                    oldest = min(oldest, start[i])
+            oldest = _oldest(termination, start, step)
         filter_step(filter_state, commanded_velocity, guidance, filter_scratch)
         if has_own_state(strategy):
             squared_cmd_t, squared_now_t = rotor_tuple(squared_cmd, vehicle), rotor_tuple(squared_now, vehicle)
